@@ -144,3 +144,14 @@ def test_plugin_failure_names_the_plugin(tmp_path):
         design.write(tmp_path / "out")
     assert str(info.value) == "fabrication plugin 'failing' (local 0) failed: RuntimeError: disk on fire"
     assert isinstance(info.value.__cause__, RuntimeError)
+
+
+def test_a_rebuild_from_the_mapping_cache_gives_the_same_bytes(tmp_path):
+    cache = tmp_path / "cache"
+    archcad.build(SPECS / "map-22-sphere.yaml", output=tmp_path / "a", cache_dir=cache)
+    assert len(list((cache / "mapping").iterdir())) == 1
+    archcad.build(SPECS / "map-22-sphere.yaml", output=tmp_path / "b", cache_dir=cache)
+    archcad.build(SPECS / "map-22-sphere.yaml", output=tmp_path / "c")
+    for name in ("structure.json", "report.json"):
+        first = (tmp_path / "a" / name).read_bytes()
+        assert first == (tmp_path / "b" / name).read_bytes() == (tmp_path / "c" / name).read_bytes()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
 from archcad_ot import cache
 from archcad_ot.laplace import harmonic_interior
 from archcad_ot.mapping import OTParams, _boundary_vertices, centroid, transport_vertices
@@ -37,11 +38,12 @@ class Harmonic(Mapping):
     def map(self, template, target, params, context) -> MappingResult:
         if target is None:
             raise MappingError("target: the 'harmonic' mapping needs a target shape")
-        key = cache.cache_key(self.name, template, target, params)
-        hit = cache.load(context.cache_dir, key)
-        if hit is not None:
-            vertices, report = hit
-            return MappingResult(template.with_vertices(vertices), {**report, "cached": True})
+        vertices, report = cache.cached(
+            self.name, template, target, params, context, lambda: self._map(template, target, params, context)
+        )
+        return MappingResult(template.with_vertices(vertices), report)
+
+    def _map(self, template, target, params, context) -> tuple[np.ndarray, dict]:
         boundary = _boundary_vertices(template)
         report: dict = {"plugin": self.name, "boundary": params.boundary}
         if params.boundary == "ot":
@@ -58,5 +60,4 @@ class Harmonic(Mapping):
         with context.progress.task("harmonic map", total=None):
             vertices, solve = harmonic_interior(template, boundary, placed, repair_iterations=params.repair_iterations)
         report.update(solve)
-        cache.store(context.cache_dir, key, vertices, report)
-        return MappingResult(template.with_vertices(vertices), {**report, "cached": False})
+        return vertices, report

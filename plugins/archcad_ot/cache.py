@@ -14,6 +14,7 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from archcad.structure.template import Template
 
-__all__ = ["cache_key", "load", "store"]
+__all__ = ["cache_key", "cached", "load", "store"]
 
 CODE_VERSION = "3"
 
@@ -61,3 +62,21 @@ def store(cache_dir: Path | None, key: str, vertices: np.ndarray, report: dict) 
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def cached(
+    plugin: str, template: Template, target: Any, params: Any, context: Any, compute: Callable[[], tuple]
+) -> tuple[np.ndarray, dict]:
+    """``compute()`` -> (vertices, report), or the stored result for the same inputs.
+
+    A hit is only logged, not written into the report, so a rebuild gives the same
+    report bytes as the first build.
+    """
+    key = cache_key(plugin, template, target, params)
+    hit = load(context.cache_dir, key)
+    if hit is not None:
+        context.progress.log(f"{plugin} mapping read from the cache ({key[:12]})")
+        return hit
+    vertices, report = compute()
+    store(context.cache_dir, key, vertices, report)
+    return vertices, report

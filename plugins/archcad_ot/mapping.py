@@ -416,14 +416,10 @@ class OptimalTransport(Mapping):
     def map(self, template, target, params, context) -> MappingResult:
         if target is None:
             raise MappingError("target: the 'ot' mapping needs a target shape")
-        key = cache.cache_key(self.name, template, target, params)
-        hit = cache.load(context.cache_dir, key)
-        if hit is not None:
-            vertices, report = hit
-            report["cached"] = True
-        else:
+
+        def compute() -> tuple[np.ndarray, dict]:
             vertices, report = transport_vertices(template, target, params, context)
-            report = {"plugin": self.name, **report}
-            cache.store(context.cache_dir, key, vertices, report)
-            report["cached"] = False
+            return vertices, {"plugin": self.name, **report}
+
+        vertices, report = cache.cached(self.name, template, target, params, context, compute)
         return MappingResult(template.with_vertices(vertices), report)

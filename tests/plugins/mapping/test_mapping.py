@@ -79,17 +79,24 @@ def test_nearest_sample_images_without_snapping_stay_near_the_surface(block):
 
 def test_same_seed_same_result_and_the_cache_is_used(block, tmp_path):
     sphere = A.Sphere(12.0)
-    a = OptimalTransport().map(block, sphere, FAST, Context(seed=3, cache_dir=tmp_path))
-    b = OptimalTransport().map(block, sphere, FAST, Context(seed=3, cache_dir=tmp_path))
-    c = OptimalTransport().map(block, sphere, FAST, Context(seed=3))
-    assert not a.report["cached"] and b.report["cached"]
+
+    def run(params=FAST, seed=3, cache_dir=tmp_path):
+        log = _Recorder()
+        result = OptimalTransport().map(block, sphere, params, Context(seed=seed, cache_dir=cache_dir, progress=log))
+        return result, any("from the cache" in message for message in log.messages)
+
+    (a, a_hit), (b, b_hit), (c, c_hit) = run(), run(), run(cache_dir=None)
+    assert (a_hit, b_hit, c_hit) == (False, True, False)
+    assert len(list((tmp_path / "mapping").iterdir())) == 1
     assert np.array_equal(a.template.vertices, b.template.vertices)
     assert np.array_equal(a.template.vertices, c.template.vertices)
+    # A hit gives the same report, so a rebuild writes the same report bytes.
+    assert a.report == b.report
     # No random numbers: another seed (a sweep over seeds) finds the same entry.
-    d = OptimalTransport().map(block, sphere, FAST, Context(seed=4, cache_dir=tmp_path))
-    assert d.report["cached"] and np.array_equal(a.template.vertices, d.template.vertices)
-    other = OptimalTransport().map(block, sphere, OTParams(samples=5000), Context(seed=3, cache_dir=tmp_path))
-    assert not other.report["cached"]
+    d, d_hit = run(seed=4)
+    assert d_hit and np.array_equal(a.template.vertices, d.template.vertices)
+    _, other_hit = run(params=OTParams(samples=5000))
+    assert not other_hit and len(list((tmp_path / "mapping").iterdir())) == 2
 
 
 class _Recorder(Progress):
@@ -97,6 +104,10 @@ class _Recorder(Progress):
 
     def __init__(self):
         self.updates = []
+        self.messages = []
+
+    def log(self, message):
+        self.messages.append(message)
 
     @contextmanager
     def task(self, description, total=None):
