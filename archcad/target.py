@@ -23,11 +23,13 @@ __all__ = [
     "TargetShape",
     "Transformed",
     "Union",
+    "as_points",
     "rotation_matrix",
 ]
 
 
-def _points(points: np.ndarray) -> np.ndarray:
+def as_points(points: np.ndarray) -> np.ndarray:
+    """``points`` as a float (n, 3) array, or a ValueError saying what shape it has."""
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"points must have shape (n, 3), got {points.shape}")
@@ -62,7 +64,7 @@ class TargetShape(ABC):
 
     def signed_distance(self, points: np.ndarray) -> np.ndarray:
         """(n,) float: distance to the surface, negative inside."""
-        points = _points(points)
+        points = as_points(points)
         distance = np.linalg.norm(points - self.project(points), axis=1)
         return np.where(self.contains(points), -distance, distance)
 
@@ -138,7 +140,7 @@ class _Combination(TargetShape):
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Closest point among the parts' surface points that lie on this shape's surface."""
-        points = _points(points)
+        points = as_points(points)
         best = np.full(points.shape, np.nan)
         best_d = np.full(points.shape[0], np.inf)
         for shape in self.shapes:
@@ -190,7 +192,7 @@ class Union(_Combination):
         return float(sum(s.volume for s in self.shapes)) if self._disjoint() else None
 
     def contains(self, points: np.ndarray) -> np.ndarray:
-        points = _points(points)
+        points = as_points(points)
         return np.logical_or.reduce([s.contains(points) for s in self.shapes])
 
     def _on_surface(self, points: np.ndarray, exclude: TargetShape) -> np.ndarray:
@@ -207,7 +209,7 @@ class Intersection(_Combination):
     """Points inside every shape."""
 
     def contains(self, points: np.ndarray) -> np.ndarray:
-        points = _points(points)
+        points = as_points(points)
         return np.logical_and.reduce([s.contains(points) for s in self.shapes])
 
     def _on_surface(self, points: np.ndarray, exclude: TargetShape) -> np.ndarray:
@@ -233,7 +235,7 @@ class Difference(_Combination):
         return float(self.shapes[0].volume)
 
     def contains(self, points: np.ndarray) -> np.ndarray:
-        points = _points(points)
+        points = as_points(points)
         inside = self.shapes[0].contains(points)
         for shape in self.shapes[1:]:
             inside &= shape.signed_distance(points) >= 0
@@ -273,7 +275,7 @@ class Transformed(TargetShape):
         self.translation = np.zeros(3) if translation is None else np.asarray(translation, dtype=float)
 
     def _to_local(self, points: np.ndarray) -> np.ndarray:
-        return (_points(points) - self.translation) @ self.rotation
+        return (as_points(points) - self.translation) @ self.rotation
 
     def _to_world(self, points: np.ndarray) -> np.ndarray:
         return points @ self.rotation.T + self.translation

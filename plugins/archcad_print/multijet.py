@@ -35,15 +35,12 @@ class MultiJet(Fabrication):
     default_formats: ClassVar[tuple[str, ...]] = ("step", "stl", "3mf")
 
     def fabricate(self, job: FabricationJob, params: MultiJetParams, context: Context) -> FabricationResult:
-        from archcad_print.solids import fold_report, lay_out, volume_report  # numerics load on first use
+        from archcad_print.solids import checked_layout, fold_report, volume_report  # loaded on first use
 
         formats = _check_formats(job.formats, self.formats, self.name)
         with Staging(context.output_dir) as staging:
-            layout = lay_out(job, params)
+            layout = checked_layout(job, params)
             plates, hinges = layout.solids.plates, layout.solids.hinges
-            from archcad_print.overlap import check_touching_only
-
-            check_touching_only([("plate", plates), ("hinge", hinges)])
             stem = file_stem(job.name)
             plate_body = f"plates ({params.plate_material.name})"
             hinge_body = f"hinges ({params.hinge_material.name})"

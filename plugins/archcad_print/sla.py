@@ -38,19 +38,16 @@ class SLA(Fabrication):
     default_formats: ClassVar[tuple[str, ...]] = ("step", "stl")
 
     def fabricate(self, job: FabricationJob, params: SLAParams, context: Context) -> FabricationResult:
-        from archcad_print.solids import fold_report, lay_out, part_count, volume_report  # loaded on first use
+        from archcad_print import solids  # loaded on first use
 
         formats = _check_formats(job.formats, self.formats, self.name)
         with Staging(context.output_dir) as staging:
-            layout = lay_out(job, params)
+            layout = solids.checked_layout(job, params)
             plates, hinges = layout.solids.plates, layout.solids.hinges
-            from archcad_print.overlap import check_touching_only
-
-            check_touching_only([("plate", plates), ("hinge", hinges)])
             # The mesh union joins only exactly coincident faces: let hinges reach into the plates.
-            reaching = lay_out(job, params, reach=params.stl_overlap).solids.hinges
+            reaching = solids.lay_out(job, params, reach=params.stl_overlap).solids.hinges
             merged = union(prism_manifolds(plates) + prism_manifolds(reaching))
-            parts = part_count(job.structure)
+            parts = solids.part_count(job.structure)
             pieces = len(merged.decompose())
             if pieces != parts:
                 raise FabricationError(
@@ -80,8 +77,8 @@ class SLA(Fabrication):
             files = staging.commit()
         report = {
             "process": "SLA",
-            **fold_report(layout, params),
-            "bodies": volume_report(
+            **solids.fold_report(layout, params),
+            "bodies": solids.volume_report(
                 {"plates": (params.material.name, plates), "hinges": (params.material.name, hinges)}
             ),
             "fused": {

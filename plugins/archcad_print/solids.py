@@ -26,7 +26,7 @@ from archcad_print.fold_clearance import (
 from archcad_print.params import PrintParams
 from archcad_print.thickening import Thickened, thicken
 
-__all__ = ["PrintLayout", "fold_report", "lay_out", "part_count", "volume_report"]
+__all__ = ["PrintLayout", "checked_layout", "fold_report", "lay_out", "part_count", "volume_report"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +92,15 @@ def lay_out(job: FabricationJob, params: PrintParams, reach: float = 0.0) -> Pri
     else:
         source = "printed angles"
     return PrintLayout(solids, phi, ranges, beta, guaranteed_angles(params.plate_thickness, insets), source)
+
+
+def checked_layout(job: FabricationJob, params: PrintParams) -> PrintLayout:
+    """:func:`lay_out`, then make sure no two solids overlap (they may only touch)."""
+    from archcad_print.overlap import check_touching_only
+
+    layout = lay_out(job, params)
+    check_touching_only([("plate", layout.solids.plates), ("hinge", layout.solids.hinges)])
+    return layout
 
 
 def part_count(structure: Structure) -> int:

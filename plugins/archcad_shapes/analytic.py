@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from archcad.errors import GeometryError
-from archcad.target import PlanarShape, TargetShape
+from archcad.target import PlanarShape, TargetShape, as_points
 
 __all__ = [
     "Box",
@@ -22,13 +22,6 @@ __all__ = [
     "Torus",
     "TwistedPrism",
 ]
-
-
-def _pts(points: np.ndarray) -> np.ndarray:
-    points = np.asarray(points, dtype=float)
-    if points.ndim != 2 or points.shape[1] != 3:
-        raise ValueError(f"points must have shape (n, 3), got {points.shape}")
-    return points
 
 
 def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -45,15 +38,15 @@ class Sphere(TargetShape):
         self.radius = float(radius)
 
     def contains(self, points):
-        p = _pts(points)
+        p = as_points(points)
         return np.einsum("ij,ij->i", p, p) <= self.radius**2
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         return self.radius * _unit(p, np.array([0.0, 0.0, 1.0]))
 
     def signed_distance(self, points):
-        return np.linalg.norm(_pts(points), axis=1) - self.radius
+        return np.linalg.norm(as_points(points), axis=1) - self.radius
 
     @property
     def bounds(self):
@@ -80,11 +73,11 @@ class Ellipsoid(TargetShape):
             raise GeometryError(f"ellipsoid radii must be three positive numbers, got {radii}")
 
     def contains(self, points):
-        return np.sum((_pts(points) / self.radii) ** 2, axis=1) <= 1.0
+        return np.sum((as_points(points) / self.radii) ** 2, axis=1) <= 1.0
 
     def project(self, points):
         """Closest surface point: Newton on the Lagrange multiplier t (Eberly), per point."""
-        p = _pts(points)
+        p = as_points(points)
         sign = np.where(p < 0, -1.0, 1.0)
         y = np.abs(p)
         e = self.radii
@@ -127,15 +120,15 @@ class Box(TargetShape):
             raise GeometryError(f"box size must be three positive lengths, got {size}")
 
     def contains(self, points):
-        return np.all(np.abs(_pts(points)) <= self.half, axis=1)
+        return np.all(np.abs(as_points(points)) <= self.half, axis=1)
 
     def signed_distance(self, points):
-        q = np.abs(_pts(points)) - self.half
+        q = np.abs(as_points(points)) - self.half
         outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
         return outside + np.minimum(q.max(axis=1), 0.0)
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         clamped = np.clip(p, -self.half, self.half)
         inside = self.contains(p)
         # Inside: push the coordinate nearest to its face onto that face.
@@ -192,12 +185,12 @@ class Revolution(TargetShape):
         return np.interp(z, self.z, self.r, left=-1.0, right=-1.0)
 
     def contains(self, points):
-        p = _pts(points)
+        p = as_points(points)
         rho = np.hypot(p[:, 0], p[:, 1])
         return (p[:, 2] >= self.z[0]) & (p[:, 2] <= self.z[-1]) & (rho <= self.radius_at(p[:, 2]))
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         rho = np.hypot(p[:, 0], p[:, 1])
         c, d = _segments_closest(np.column_stack([rho, p[:, 2]]), self._a, self._b)
         best = c[np.arange(len(p)), np.argmin(d, axis=1)]
@@ -238,12 +231,12 @@ class Hyperboloid(TargetShape):
         return self.a * np.sqrt(1.0 + (np.asarray(z) / self.c) ** 2)
 
     def contains(self, points):
-        p = _pts(points)
+        p = as_points(points)
         rho = np.hypot(p[:, 0], p[:, 1])
         return (np.abs(p[:, 2]) <= self.h / 2) & (rho <= self.radius_at(p[:, 2]))
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         rho, z = np.hypot(p[:, 0], p[:, 1]), p[:, 2]
         # Side: minimise |(a cosh t, c sinh t) - (rho, z)|^2 over t; coarse grid, then Newton.
         grid = np.linspace(-self.t_end, self.t_end, 65)
@@ -290,14 +283,14 @@ class Torus(TargetShape):
         return np.column_stack([rho - self.big, p[:, 2]]), rho
 
     def signed_distance(self, points):
-        q, _ = self._tube(_pts(points))
+        q, _ = self._tube(as_points(points))
         return np.linalg.norm(q, axis=1) - self.small
 
     def contains(self, points):
         return self.signed_distance(points) <= 0
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         q, _ = self._tube(p)
         q_on = self.small * _unit(q, np.array([1.0, 0.0]))
         direction = _unit(p[:, :2], np.array([1.0, 0.0]))
@@ -375,11 +368,11 @@ class Extrusion(PlanarShape):
 
     # -- the solid
     def contains(self, points):
-        p = _pts(points)
+        p = as_points(points)
         return (np.abs(p[:, 2]) <= self.height / 2) & self.contains_2d(p[:, :2])
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         side = np.column_stack([self.project_2d(p[:, :2]), np.clip(p[:, 2], *self.z_range)])
         inside2 = self.contains_2d(p[:, :2])
         cap = np.column_stack([p[:, :2], np.where(p[:, 2] >= 0, self.height / 2, -self.height / 2)])
@@ -431,7 +424,7 @@ class TwistedPrism(TargetShape):
         return np.column_stack([c * p2[:, 0] - s * p2[:, 1], s * p2[:, 0] + c * p2[:, 1]])
 
     def contains(self, points):
-        p = _pts(points)
+        p = as_points(points)
         local = self._rotate(p[:, :2], -self._angle(p[:, 2]))
         return (np.abs(p[:, 2]) <= self.height / 2) & _polygon_contains(self.polygon, local)
 
@@ -440,7 +433,7 @@ class TwistedPrism(TargetShape):
         return np.column_stack([self._rotate(base[:, :2], self._angle(base[:, 2])), base[:, 2]])
 
     def project(self, points):
-        p = _pts(points)
+        p = as_points(points)
         half = self.height / 2
         best = np.full(p.shape, np.nan)
         best_d = np.full(len(p), np.inf)
