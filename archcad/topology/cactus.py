@@ -33,6 +33,7 @@ __all__ = [
     "TREE_METHODS",
     "Cactus",
     "CactusProblem",
+    "MethodChooser",
     "TreeCactus",
     "close_dropping",
     "close_tree",
@@ -166,7 +167,11 @@ def _kruskal_tree(problem: CactusProblem, priority: np.ndarray) -> dict[int, set
 
 
 def _square_tree(
-    problem: CactusProblem, start: int, rng: np.random.Generator, priority: np.ndarray | None = None
+    problem: CactusProblem,
+    start: int,
+    rng: np.random.Generator,
+    priority: np.ndarray | None = None,
+    compact: bool = False,
 ) -> tuple[dict, list[int]]:
     """A tree grown by whole squares (4-cycles), for graphs with many short cycles.
 
@@ -174,8 +179,12 @@ def _square_tree(
     z-a is an edge, so that edge closes a square on a private tree path; when no
     square fits, one new node is attached by a single edge and squares are tried
     from it. Choices are random, or with ``priority`` deterministic: the earliest
-    frontier node, the square whose edges have the lowest priority. Returns the tree
-    and the square-closing edges (preferred when packing).
+    frontier node, the square whose edges have the lowest priority. ``compact``
+    grows from the newest node and takes the square whose nodes have the fewest
+    free neighbours (tight corners first, as Warnsdorff's rule), which strands fewer
+    nodes: on a 3x3x4 block of cubes it reaches the largest cycle counts about four
+    times as often. Returns the tree and the square-closing edges (preferred when
+    packing).
     """
     adjacency, allowed, required = problem.adjacency, problem.allowed, problem.required
     tree: dict[int, set[tuple[int, int]]] = {start: set()}
@@ -199,24 +208,33 @@ def _square_tree(
                         continue
                     za = next((e for w, e in adjacency[z] if w == a), None)
                     if za is not None:
-                        options.append((int(required[x] + required[y] + required[z]), x, y, z, ax, xy, yz, za))
+                        tight = -free_neighbours((x, y, z)) if compact else 0
+                        options.append((int(required[x] + required[y] + required[z]), tight, x, y, z, ax, xy, yz, za))
         return options
 
+    def free_neighbours(nodes: tuple[int, ...]) -> int:
+        return sum(1 for v in nodes for w, _ in adjacency[v] if allowed[w] and w not in tree and w not in nodes)
+
     def pick(options: list[tuple]) -> tuple:
-        best = max(o[0] for o in options)
-        options = [o for o in options if o[0] == best]
+        best = max(o[:2] for o in options)
+        options = [o for o in options if o[:2] == best]
         if priority is None:
             return options[int(rng.integers(len(options)))]
-        return min(options, key=lambda o: (sum(priority[e] for e in o[-4:]), o[1:4]))
+        return min(options, key=lambda o: (sum(priority[e] for e in o[-4:]), o[2:5]))
+
+    def next_node() -> int:
+        if priority is not None:
+            return frontier[0]
+        return frontier[-1] if compact else frontier[int(rng.integers(len(frontier)))]
 
     while True:
         while frontier:
-            a = frontier[int(rng.integers(len(frontier)))] if priority is None else frontier[0]
+            a = next_node()
             options = squares_at(a)
             if not options:
                 frontier.remove(a)
                 continue
-            _, x, y, z, ax, xy, yz, za = pick(options)
+            _, _, x, y, z, ax, xy, yz, za = pick(options)
             link(a, x, ax)
             link(x, y, xy)
             link(y, z, yz)
@@ -324,9 +342,51 @@ def _reduce_leaves(problem: CactusProblem, tree: dict[int, set[tuple[int, int]]]
             return
 
 
-TREE_METHODS = ("dfs", "mst", "squares")
+TREE_METHODS = ("dfs", "mst", "squares", "compact")
+"""How :func:`grow_tree` draws trees: randomised depth-first (few leaves, few long
+cycles), random minimum spanning (bushier), by random squares, by compact squares
+(the most short cycles)."""
 """How :func:`grow_tree` draws trees: depth-first (few leaves, so few long cycles),
 random minimum spanning (bushier), grown by squares (many short cycles)."""
+
+
+class MethodChooser:
+    """Which tree method to draw next, for a target number of cycles.
+
+    Each method's trees give cycle-count intervals in their own part of the range.
+    After one draw of each, two draws in three go to the method whose recent
+    intervals came closest to the target (mean distance over its last 20 trees; a
+    tree with uncovered leaves counts as far), the third to the next method in turn,
+    so no method is starved. At the ends of the range this draws the right trees
+    about twice as often as taking turns.
+    """
+
+    WINDOW = 20
+
+    def __init__(self, target: int, far: int):
+        self.target, self.far = target, far
+        self.distances: dict[str, list[int]] = {m: [] for m in TREE_METHODS}
+        self.draws = 0
+
+    def next(self) -> str:
+        self.draws += 1
+        turn = TREE_METHODS[self.draws % len(TREE_METHODS)]
+        if self.draws <= len(TREE_METHODS) or self.draws % 3 == 0:
+            return turn
+        return min(TREE_METHODS, key=lambda m: (self._mean(m), TREE_METHODS.index(m)))
+
+    def record(self, method: str, closed: TreeCactus) -> None:
+        if closed.covered:
+            distance = max(0, closed.low - self.target, self.target - closed.high)
+        else:
+            distance = self.far
+        history = self.distances[method]
+        history.append(distance)
+        del history[: -self.WINDOW]
+
+    def _mean(self, method: str) -> float:
+        history = self.distances[method]
+        return sum(history) / len(history) if history else float("inf")
 
 
 def grow_tree(
@@ -352,12 +412,12 @@ def grow_tree(
     preferred: list[int] = []
     if priority is None and method == "mst":
         priority = rng.random(problem.edges.shape[0])
-    if priority is not None and method == "squares":
+    if priority is not None and method in ("squares", "compact"):
         tree, preferred = _square_tree(problem, int(starts[0]), rng, priority)
     elif priority is None:
         start = int(starts[rng.integers(starts.size)])
-        if method == "squares":
-            tree, preferred = _square_tree(problem, start, rng)
+        if method in ("squares", "compact"):
+            tree, preferred = _square_tree(problem, start, rng, compact=method == "compact")
         else:
             tree = _tree_from_parents(_random_dfs_tree(problem, start, rng))
     else:
@@ -368,7 +428,7 @@ def grow_tree(
     if not all(v in tree for v in np.flatnonzero(problem.required).tolist()):
         return None, []
     _prune(tree, required)
-    if method != "squares":
+    if method not in ("squares", "compact"):
         _reduce_leaves(problem, tree, rng)
         _prune(tree, required)
     return tree, preferred
@@ -476,13 +536,15 @@ def search_cactus(
     reached: set[int] = set()
     deadline = time.perf_counter() + time_limit
     attempt = 0
+    chooser = MethodChooser(n_cycles, far=problem.n_nodes)
     for attempt in range(1, max_attempts + 1):
-        method = TREE_METHODS[attempt % len(TREE_METHODS)]
+        method = chooser.next()
         tree, preferred = grow_tree(problem, rng, method=method)
         if tree is None:
             break
         order = rng.permutation(problem.edges.shape[0])
         closed = close_tree(problem, tree, order, frozenset(preferred))
+        chooser.record(method, closed)
         if closed.covered:
             reached.update(range(closed.low, closed.high + 1))
             found = closed.cactus(n_cycles)

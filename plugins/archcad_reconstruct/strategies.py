@@ -10,7 +10,7 @@ import numpy as np
 from archcad.context import Context
 from archcad.errors import TopologyError
 from archcad.kinds import Topology, TopologyProblem, TopologyResult
-from archcad.topology.cactus import TREE_METHODS, Cactus, close_dropping, close_tree, grow_tree
+from archcad.topology.cactus import Cactus, MethodChooser, close_dropping, close_tree, grow_tree
 from archcad.topology.modules import DofCache
 from archcad_reconstruct.params import GAParams, GreedyParams, ReconstructParams
 
@@ -55,9 +55,10 @@ class GreedyStrategy(_Reconstruction):
         best: list[tuple[tuple[int, int], int, Cactus]] = []
         first_found = None
         with context.progress.task(f"greedy graph, n_bc = {params.n_bc}", total=None) as task:
+            chooser = MethodChooser(params.n_bc, far=graph_problem.n_nodes)
             for attempt in range(1, params.max_attempts + 1):
                 attempts[0] = attempt
-                method = TREE_METHODS[attempt % len(TREE_METHODS)]
+                method = chooser.next()
                 tree, preferred = grow_tree(graph_problem, rng, method=method)
                 if tree is None:
                     raise TopologyError("the cells to keep are not connected by shared faces")
@@ -66,6 +67,7 @@ class GreedyStrategy(_Reconstruction):
                     closed = close_tree(graph_problem, tree, order, frozenset(preferred))
                 else:
                     closed = close_dropping(graph_problem, tree, order, preferred=frozenset(preferred))
+                chooser.record(method, closed)
                 if closed.covered:
                     reached.update(range(closed.low, closed.high + 1))
                     cactus = closed.cactus(params.n_bc)

@@ -9,7 +9,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from archcad.topology import check_graph
-from archcad.topology.cactus import TREE_METHODS, CactusProblem, close_tree, grow_tree, search_cactus
+from archcad.topology.cactus import (
+    TREE_METHODS,
+    CactusProblem,
+    MethodChooser,
+    TreeCactus,
+    close_tree,
+    grow_tree,
+    search_cactus,
+)
 
 
 def as_graph(template, cactus) -> nx.Graph:
@@ -54,7 +62,7 @@ def test_search_reaches_the_counts_of_a_cube_block():
     template = cube_block(4, 3, 3)
     problem = problem_for(template)
     full, required = template.graph(), np.flatnonzero(template.boundary_cells)
-    for k in range(1, 10):
+    for k in range(1, 12):  # 11 is the bound: 34 boundary cells in 11 squares, nothing else
         result = search_cactus(problem, k, np.random.default_rng(k), time_limit=5)
         assert result.cactus is not None, k
         check = check_graph(full, as_graph(template, result.cactus), required)
@@ -73,3 +81,35 @@ def test_unreachable_count_reports_what_was_reached():
     result = search_cactus(problem, 5, np.random.default_rng(0), max_attempts=200)
     assert result.cactus is None
     assert result.reached == frozenset({1, 2})
+
+
+def test_compact_squares_strand_fewer_cells_than_random_squares():
+    problem = problem_for(cube_block(4, 3, 3))
+    reach = {}
+    for method in ("squares", "compact"):
+        rng = np.random.default_rng(0)
+        highs = []
+        for _ in range(300):
+            tree, preferred = grow_tree(problem, rng, method=method)
+            closed = close_tree(problem, tree, rng.permutation(problem.edges.shape[0]), frozenset(preferred))
+            highs.append(closed.high if closed.covered else -1)
+        reach[method] = sum(h >= 10 for h in highs)
+    assert reach["compact"] > 2 * reach["squares"]
+
+
+def _interval(low: int, high: int, covered: bool = True) -> TreeCactus:
+    return TreeCactus(set(), set(), set(), list(range(low)), list(range(high - low)), covered)
+
+
+def test_the_chooser_draws_mostly_the_method_closest_to_the_target():
+    chooser = MethodChooser(target=11, far=40)
+    drawn = []
+    for _ in range(60):
+        method = chooser.next()
+        drawn.append(method)
+        near = {"compact": (9, 11), "squares": (6, 9)}.get(method, (1, 4))
+        chooser.record(method, _interval(*near, covered=method != "mst"))
+    later = drawn[len(TREE_METHODS) :]
+    assert set(drawn[: len(TREE_METHODS)]) == set(TREE_METHODS)  # each method is tried first
+    assert later.count("compact") >= 0.6 * len(later)
+    assert all(later.count(m) > 0 for m in TREE_METHODS)  # none is starved
