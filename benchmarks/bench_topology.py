@@ -29,8 +29,8 @@ from archcad.structure import assemble
 from archcad.topology import check_graph
 
 TEMPLATES = {
-    "#22": {"number": 22, "repeat": [3, 3, 4], "edge": 10},
-    "#14": {"number": 14, "ball": {"radius": 17}, "edge": 10},
+    "22": {"number": 22, "repeat": [3, 3, 4], "edge": 10},
+    "14": {"number": 14, "ball": {"radius": 17}, "edge": 10},
 }
 
 
@@ -100,22 +100,28 @@ def run() -> None:
     parser.add_argument("--strategies", nargs="+", default=["greedy", "ga"])
     parser.add_argument("--time-limit", type=float, default=10.0, help="per design (s)")
     parser.add_argument("--baseline-budget", type=float, default=1.0, help="per design (s)")
+    parser.add_argument("--templates", nargs="+", default=list(TEMPLATES), choices=list(TEMPLATES))
+    parser.add_argument("--n-bc", nargs="+", type=int, default=list(range(2, 13)), help="counts to ask for")
     args = parser.parse_args()
 
-    print(f"mapping: {args.mapping}, seeds: {args.seeds}, n_bc 2..12, strategies: {', '.join(args.strategies)}")
-    for label, params in TEMPLATES.items():
+    counts = ", ".join(map(str, args.n_bc))
+    print(f"mapping: {args.mapping}, seeds: {args.seeds}, n_bc {counts}, strategies: {', '.join(args.strategies)}")
+    for label in args.templates:
+        params = TEMPLATES[label]
         template, registry = mapped_template(params, args.mapping)
         bound = (template.n_cells - 1) // 3
         boundary = int(template.boundary_cells.sum())
-        print(f"\ntemplate {label}: {template.n_cells} cells ({boundary} boundary), bound {bound}")
+        print(f"\ntemplate #{label}: {template.n_cells} cells ({boundary} boundary), bound {bound}")
         rows = {}
-        for n_bc in range(2, 13):
+        for n_bc in args.n_bc:
             rows[n_bc] = {
                 s: [design(registry, s, template, n_bc, seed, args.time_limit) for seed in range(args.seeds)]
                 for s in args.strategies
             }
             rows[n_bc]["baseline"] = [baseline(template, n_bc, seed, args.baseline_budget) for seed in range(3)]
-        header = f"{'n_bc':>4} {'reach':>5} " + " ".join(f"{s + ' ok':>10} {s + ' med s':>11}" for s in args.strategies)
+        header = f"{'n_bc':>4} {'reach':>5} " + " ".join(
+            f"{s + ' ok':>10} {s + ' med s':>11} {s + ' max s':>11}" for s in args.strategies
+        )
         print(header + f" {'DOF range':>10} {'random ok':>9}")
         totals = {s: [0, 0] for s in args.strategies}
         for n_bc, row in rows.items():
@@ -129,7 +135,8 @@ def run() -> None:
                     totals[s][1] += len(row[s])
                 times = [t for r in row[s] for t in [r[1]] if r[0]]
                 median = f"{statistics.median(times):.3f}" if times else "-"
-                line += f"{ok:>7}/{len(row[s]):<2} {median:>11} "
+                longest = f"{max(times):.3f}" if times else "-"
+                line += f"{ok:>7}/{len(row[s]):<2} {median:>11} {longest:>11} "
             dof_range = f"{min(dofs)}..{max(dofs)}" if dofs else "-"
             line += f"{dof_range:>10} {sum(row['baseline']):>6}/{len(row['baseline'])}"
             print(line)

@@ -39,7 +39,7 @@ def test_fully_connected_sphere_is_rigid(designs):
 def test_reconstructed_sphere_has_five_cycles_and_moves(designs):
     sphere = designs["sphere"]
     assert sphere.topology.report["u_bc"] == 5 and sphere.topology.report["N_bc"] == 5
-    assert sphere.kinematics.n_dof > 0
+    assert sphere.kinematics.n_dof == 3  # the paper's figure, with the spec's seed (docs/topology.md)
     assert sphere.kinematics.dof_finite == sphere.kinematics.n_dof
 
 

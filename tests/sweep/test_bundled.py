@@ -29,7 +29,7 @@ def test_fig4_has_360_designs_per_template_over_n_bc_2_to_12(registry):
 @pytest.mark.slow
 def test_fig4_runs(tmp_path, registry):
     plan = load_sweep(SWEEPS / "fig4.yaml", registry)
-    summary = run_sweep(plan, tmp_path / "fig4")
+    summary = run_sweep(plan, tmp_path / "fig4", cache_dir=tmp_path / "cache")  # two mappings, as the CLI
     assert summary.ok + summary.failed == 720
     assert summary.ok > 0.8 * 720  # n_bc above a template's reachable range fails, with its reason
     with ResultsStore.open(tmp_path / "fig4") as store:
