@@ -346,8 +346,6 @@ TREE_METHODS = ("dfs", "mst", "squares", "compact")
 """How :func:`grow_tree` draws trees: randomised depth-first (few leaves, few long
 cycles), random minimum spanning (bushier), by random squares, by compact squares
 (the most short cycles)."""
-"""How :func:`grow_tree` draws trees: depth-first (few leaves, so few long cycles),
-random minimum spanning (bushier), grown by squares (many short cycles)."""
 
 
 class MethodChooser:
@@ -357,8 +355,8 @@ class MethodChooser:
     After one draw of each, two draws in three go to the method whose recent
     intervals came closest to the target (mean distance over its last 20 trees; a
     tree with uncovered leaves counts as far), the third to the next method in turn,
-    so no method is starved. At the ends of the range this draws the right trees
-    about twice as often as taking turns.
+    so no method is starved: the closest method gets about 3/4 of the draws instead
+    of the 1/4 that taking turns gives it.
     """
 
     WINDOW = 20
