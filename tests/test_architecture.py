@@ -51,7 +51,18 @@ def test_plugins_are_entry_points_not_core_imports():
         assert f'"{package}"' in text, f"{package} is not registered in pyproject.toml"
 
 
-HEAVY = ("build123d", "OCP", "matplotlib", "trimesh", "gmsh", "pymoo", "distributed", "manifold3d", "numba")
+HEAVY = (
+    "build123d",
+    "OCP",
+    "matplotlib",
+    "trimesh",
+    "gmsh",
+    "pymoo",
+    "distributed",
+    "manifold3d",
+    "numba",
+    "scipy.sparse",
+)
 
 
 def test_help_and_validate_do_not_load_heavy_libraries():

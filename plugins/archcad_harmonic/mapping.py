@@ -13,7 +13,6 @@ from typing import Literal
 
 import numpy as np
 from archcad_ot import cache
-from archcad_ot.laplace import harmonic_interior
 from archcad_ot.mapping import OTParams, _boundary_vertices, centroid, transport_vertices
 from archcad_ot.region import Alignment, Region
 from pydantic import Field
@@ -58,6 +57,8 @@ class Harmonic(Mapping):
             placed = target.project(align(template.vertices[boundary]))
             report["alignment"] = align.report()
         with context.progress.task("harmonic map", total=None):
+            from archcad_ot.laplace import harmonic_interior  # scipy.sparse: loaded on first use
+
             vertices, solve = harmonic_interior(template, boundary, placed, repair_iterations=params.repair_iterations)
         report.update(solve)
         return vertices, report
