@@ -241,6 +241,11 @@ def solve_bfm(
     def dual(phi, psi):
         return float(np.sum(half_sq * (mu.test + nu.test) - nu.test * phi - mu.test * psi) * cell)
 
+    def ascend(potential, residual, sigma):
+        """A gradient step on ``potential`` preconditioned by (-Δ)^{-1}, and the rise it predicts."""
+        update = poisson(residual)
+        return potential + sigma * update, float(np.sum(update * residual) * cell)
+
     def adapt(sigma, rise, predicted):
         if rise > UPPER * sigma * predicted:
             return sigma / SCALE_DOWN
@@ -267,20 +272,13 @@ def solve_bfm(
             break
         iterations += 1
         # Forth: ascend in phi (the target's potential).
-        residual = pushed - nu.test
-        update = poisson(residual)
-        phi = phi + sigma * update
-        predicted = float(np.sum(update * residual) * cell)
+        phi, predicted = ascend(phi, pushed - nu.test, sigma)
         psi = legendre(phi, lo, step, on_nu)
         phi = legendre(psi, lo, step, on_mu)
         new = dual(phi, psi)
         sigma, value = adapt(sigma, new - value, predicted), new
         # Back: ascend in psi (the source's potential).
-        pulled = push_forward(nu, node_map(phi, step), lo, step)
-        residual = pulled - mu.test
-        update = poisson(residual)
-        psi = psi + sigma * update
-        predicted = float(np.sum(update * residual) * cell)
+        psi, predicted = ascend(psi, push_forward(nu, node_map(phi, step), lo, step) - mu.test, sigma)
         phi = legendre(psi, lo, step, on_mu)
         psi = legendre(phi, lo, step, on_nu)
         new = dual(phi, psi)
