@@ -25,6 +25,7 @@ __all__ = [
     "Union",
     "as_points",
     "rotation_matrix",
+    "sobol_centroid",
 ]
 
 
@@ -34,6 +35,22 @@ def as_points(points: np.ndarray) -> np.ndarray:
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"points must have shape (n, 3), got {points.shape}")
     return points
+
+
+def sobol_centroid(contains, bounds: np.ndarray, log2_points: int = 18) -> np.ndarray:
+    """(d,): a region's centroid from a fixed scrambled Sobol sequence in its box ``bounds``.
+
+    Deterministic (no random numbers), so a mapping that uses it gives the same result,
+    and the same cache entry, whatever the build's seed. ``contains`` takes (n, d) points.
+    """
+    from scipy.stats import qmc
+
+    lo, hi = np.asarray(bounds, dtype=float)
+    points = lo + qmc.Sobol(d=len(lo), scramble=True, seed=0).random_base2(log2_points) * (hi - lo)
+    inside = points[np.asarray(contains(points), dtype=bool)]
+    if len(inside) == 0:
+        raise GeometryError("no point of the target's bounding box lies inside it; it encloses no volume")
+    return inside.mean(axis=0)
 
 
 class TargetShape(ABC):
@@ -90,6 +107,17 @@ class TargetShape(ABC):
         """(3,) float: the centre of the bounding box."""
         lo, hi = self.bounds
         return (lo + hi) / 2
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """(3,) float: the centre of mass of the enclosed volume.
+
+        This estimate (:func:`sobol_centroid`, relative error ~1e-4 of the box) is
+        replaced by exact values in shapes that know theirs: a mapping aligns the
+        template on it, and an estimate off the centre of a symmetric shape breaks the
+        map's symmetry.
+        """
+        return sobol_centroid(self.contains, self.bounds)
 
 
 class PlanarShape(TargetShape):
@@ -302,6 +330,10 @@ class Transformed(TargetShape):
     @property
     def volume(self) -> float:
         return self.shape.volume
+
+    @property
+    def centroid(self) -> np.ndarray:
+        return self._to_world(self.shape.centroid[None, :])[0]
 
     def __repr__(self) -> str:
         rotation = np.round(self.rotation, 12).tolist()

@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 from archcad_ot import cache
-from archcad_ot.mapping import OTParams, _boundary_vertices, centroid, transport_vertices
+from archcad_ot.mapping import OTParams, _boundary_vertices, target_centroid, transport_vertices
 from archcad_ot.region import Alignment, Region
 from pydantic import Field
 
@@ -52,7 +52,7 @@ class Harmonic(Mapping):
             report["ot"] = ot_report
         else:
             region = Region(template)
-            centre = centroid(target.contains, target.bounds)
+            centre = target_centroid(target)
             align = Alignment.between(region.centroid, region.volume, centre, target.volume)
             placed = target.project(align(template.vertices[boundary]))
             report["alignment"] = align.report()

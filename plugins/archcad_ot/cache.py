@@ -24,7 +24,7 @@ from archcad.structure.template import Template
 
 __all__ = ["cache_key", "cached", "load", "store"]
 
-CODE_VERSION = "3"
+CODE_VERSION = "4"
 
 
 def cache_key(plugin: str, template: Template, target: Any, params: Any) -> str:

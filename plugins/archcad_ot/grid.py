@@ -116,6 +116,8 @@ class Density:
 
 Intervals = tuple[np.ndarray, np.ndarray, np.ndarray]
 
+ROUND_OFF = 1e-12
+"""Coverage below this fraction of a cell is round-off of the running sums, not region."""
 FULL = 1.0 - 1e-9
 """A cell covered to this fraction counts as full."""
 
@@ -235,7 +237,9 @@ def coverage(
     steps = np.bincount(base + k0 + 2, weights=weight, minlength=size).reshape(n_rows, width)
     per_row = (point + np.cumsum(steps, axis=1))[:, 1 : n0 + 1]
     out = np.moveaxis(per_row.reshape(*cross, n0), -1, 0)
-    return np.clip(out, 0.0, None)
+    # The running sums leave round-off (~1e-17) in cells the region does not reach; a
+    # density's support is where it is positive, so those must be exact zeros.
+    return np.where(out > ROUND_OFF, out, 0.0)
 
 
 def intervals_from_inside_test(

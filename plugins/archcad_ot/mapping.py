@@ -19,7 +19,7 @@ import numpy as np
 from pydantic import Field
 
 from archcad.context import Context
-from archcad.errors import ConvergenceError, MappingError
+from archcad.errors import ConvergenceError, GeometryError, MappingError
 from archcad.kinds import Mapping, MappingResult, PluginParams
 from archcad.structure.template import Template
 from archcad.target import PlanarShape, TargetShape, Transformed
@@ -27,7 +27,7 @@ from archcad_ot import cache
 from archcad_ot.grid import Lattice, density, intervals_from_inside_test, intervals_from_triangles
 from archcad_ot.region import Alignment, Region
 
-__all__ = ["OTParams", "OptimalTransport", "centroid", "transport_vertices"]
+__all__ = ["OTParams", "OptimalTransport", "target_centroid", "transport_vertices"]
 
 BYTES_PER_CELL = 400
 """Rough peak memory per grid cell (densities, potentials, transforms, corner maps, pieces)."""
@@ -95,8 +95,8 @@ def _lattice(boxes: list[np.ndarray], step: float) -> Lattice:
     hi = np.max([b[1] for b in boxes], axis=0) + MARGIN * step
     wanted = np.ceil((hi - lo) / step).astype(int)
     shape = tuple(int(next_fast_len(int(n), real=True)) for n in wanted)
-    lo = lo - 0.5 * step * (np.asarray(shape) - wanted)  # centre the padding
-    return Lattice(lo, float(step), shape)
+    # Centred on the boxes: a shape symmetric about its centre gets a symmetric grid.
+    return Lattice(0.5 * (lo + hi) - 0.5 * step * np.asarray(shape), float(step), shape)
 
 
 def _solve(lattice: Lattice, mu, nu, params: OTParams, context: Context):
@@ -231,7 +231,7 @@ def transport_vertices(
         raise MappingError("target: the target shape encloses no volume")
     if params.planar:
         return _planar(template, target, region, params, context)
-    align = Alignment.between(region.centroid, region.volume, centroid(target.contains, target.bounds), target.volume)
+    align = Alignment.between(region.centroid, region.volume, target_centroid(target), target.volume)
     aligned = align(template.vertices)
     step = (target.volume / params.samples) ** (1.0 / 3.0)
     lattice = _lattice([target.bounds, np.array([aligned.min(axis=0), aligned.max(axis=0)])], step)
@@ -264,26 +264,31 @@ def transport_vertices(
 
 
 def _unsnap(template: Template, snapped: np.ndarray, raw: np.ndarray, boundary: np.ndarray) -> tuple[np.ndarray, int]:
-    """Take back part of the snapping of the surface vertices of cells still inverted.
+    """Take back part of the snapping around cells still inverted.
 
     Where the closest point folds a cell over a sharp edge of the target (a cube's
     corner snapped onto a face instead of the edge, say), no relaxation helps; the
-    vertices of those cells go back towards their unsnapped images, by the largest
-    of 1/2, 1/4, ... 0 of the snapping that leaves no cell inverted. Returns the
-    positions and how many vertices are now off the surface.
+    vertices of those cells (then also of the cells one and two neighbours away) go
+    back towards their unsnapped images ``raw``, by the largest of 1/2, 1/4, ... 0 of
+    the change that leaves no cell inverted; as a last resort every vertex takes its
+    unsnapped image. Returns the positions and how many boundary vertices are now off
+    the surface.
     """
     cells = _inverted_cells(template, snapped)
-    moved = np.intersect1d(_cell_vertices(template, cells), boundary)
     best, best_bad = snapped, cells.size
-    for keep in (0.5, 0.25, 0.125, 0.0):
-        trial = snapped.copy()
-        trial[moved] = raw[moved] + keep * (snapped[moved] - raw[moved])
-        bad = _inverted_cells(template, trial).size
-        if bad < best_bad:
-            best, best_bad = trial, bad
-        if bad == 0:
+    candidates = [_cell_vertices(template, cells, rings) for rings in (0, 1, 2)] + [np.arange(len(raw))]
+    for moved in candidates:
+        for keep in (0.5, 0.25, 0.125, 0.0):
+            trial = snapped.copy()
+            trial[moved] = raw[moved] + keep * (snapped[moved] - raw[moved])
+            bad = _inverted_cells(template, trial).size
+            if bad < best_bad:
+                best, best_bad = trial, bad
+            if bad == 0:
+                break
+        if best_bad == 0:
             break
-    off = int(np.count_nonzero(np.any(best[moved] != snapped[moved], axis=1)))
+    off = int(np.count_nonzero(np.any(best[boundary] != snapped[boundary], axis=1)))
     return best, off
 
 
@@ -316,20 +321,12 @@ def _repair(template: Template, vertices: np.ndarray, fixed: np.ndarray, project
     return repaired, {"inverted_after_snap": int(before), "inverted_after_repair": after}
 
 
-def centroid(contains, bounds: np.ndarray, log2_points: int = 18) -> np.ndarray:
-    """(d,): a region's centroid from a fixed scrambled Sobol sequence in its box (deterministic).
-
-    The mapping uses no random numbers, so its result (and its cache entry) does not
-    depend on the build's seed: a sweep over seeds maps each template once.
-    """
-    from scipy.stats import qmc
-
-    lo, hi = np.asarray(bounds, dtype=float)
-    points = lo + qmc.Sobol(d=len(lo), scramble=True, seed=0).random_base2(log2_points) * (hi - lo)
-    inside = points[np.asarray(contains(points), dtype=bool)]
-    if len(inside) == 0:
-        raise MappingError("target: no point of the target's bounding box lies inside it; it encloses no volume")
-    return inside.mean(axis=0)
+def target_centroid(target: TargetShape) -> np.ndarray:
+    """The target's centroid (exact for the analytic shapes and meshes), as a mapping error if it has none."""
+    try:
+        return np.asarray(target.centroid, dtype=float)
+    except GeometryError as exc:
+        raise MappingError(f"target: {exc}") from exc
 
 
 def _planar(template, target, region, params, context):
@@ -346,7 +343,7 @@ def _planar(template, target, region, params, context):
         raise MappingError("template: a planar mapping needs a template with some thickness along z")
     area_source = region.volume / (hi_z - lo_z)
     lo, hi = shape.bounds
-    centre = centroid(shape.contains_2d, np.array([lo[:2], hi[:2]]))
+    centre = target_centroid(shape)[:2]
     align = Alignment.between(region.centroid[:2], area_source, centre, shape.area)
     aligned = align(template.vertices[:, :2])
     step = (shape.area / params.samples) ** 0.5

@@ -56,6 +56,10 @@ class Sphere(TargetShape):
     def volume(self):
         return 4.0 / 3.0 * np.pi * self.radius**3
 
+    @property
+    def centroid(self):
+        return np.zeros(3)  # symmetric about the origin
+
     def sample(self, n, rng):
         d = _unit(rng.normal(size=(n, 3)), np.array([0.0, 0.0, 1.0]))
         return d * self.radius * rng.random((n, 1)) ** (1.0 / 3.0)
@@ -104,6 +108,10 @@ class Ellipsoid(TargetShape):
     def volume(self):
         return 4.0 / 3.0 * np.pi * float(np.prod(self.radii))
 
+    @property
+    def centroid(self):
+        return np.zeros(3)  # symmetric about the origin
+
     def sample(self, n, rng):
         return Sphere(1.0).sample(n, rng) * self.radii
 
@@ -146,6 +154,10 @@ class Box(TargetShape):
     @property
     def volume(self):
         return float(np.prod(2 * self.half))
+
+    @property
+    def centroid(self):
+        return np.zeros(3)  # symmetric about the origin
 
     def sample(self, n, rng):
         return rng.uniform(-self.half, self.half, size=(n, 3))
@@ -207,6 +219,17 @@ class Revolution(TargetShape):
         r0, r1, dz = self.r[:-1], self.r[1:], np.diff(self.z)
         return float(np.sum(np.pi * dz * (r0**2 + r0 * r1 + r1**2) / 3.0))
 
+    @property
+    def centroid(self):
+        """On the axis, at the height of the frusta's first moments (exact)."""
+        r0, r1, z0, dz = self.r[:-1], self.r[1:], self.z[:-1], np.diff(self.z)
+        d = r1 - r0
+        # Integrals over t in [0, 1] of r(t)^2 and t r(t)^2 with r(t) = r0 + d t.
+        square = (r0**2 + r0 * r1 + r1**2) / 3.0
+        moment = r0**2 / 2.0 + 2.0 * r0 * d / 3.0 + d**2 / 4.0
+        volume = float(np.sum(dz * square))
+        return np.array([0.0, 0.0, float(np.sum(dz * (z0 * square + dz * moment))) / volume])
+
     def __repr__(self):
         return f"Revolution({self.name!r}, heights={self.z.tolist()!r}, radii={self.r.tolist()!r})"
 
@@ -266,6 +289,10 @@ class Hyperboloid(TargetShape):
     def volume(self):
         return float(np.pi * self.a**2 * (self.h + self.h**3 / (12.0 * self.c**2)))
 
+    @property
+    def centroid(self):
+        return np.zeros(3)  # symmetric about the origin
+
     def __repr__(self):
         return f"Hyperboloid(waist_radius={self.a!r}, end_radius={self.big!r}, height={self.h!r})"
 
@@ -304,6 +331,10 @@ class Torus(TargetShape):
     @property
     def volume(self):
         return float(2 * np.pi**2 * self.big * self.small**2)
+
+    @property
+    def centroid(self):
+        return np.zeros(3)  # symmetric about the origin
 
     def __repr__(self):
         return f"Torus(major_radius={self.big!r}, minor_radius={self.small!r})"
@@ -388,6 +419,14 @@ class Extrusion(PlanarShape):
     @property
     def volume(self):
         return self.area * self.height
+
+    @property
+    def centroid(self):
+        """The outline's area centroid at mid-height (exact)."""
+        a, b = self.outline, np.roll(self.outline, -1, axis=0)
+        cross = a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+        xy = ((a + b) * cross[:, None]).sum(axis=0) / (3.0 * cross.sum())
+        return np.array([xy[0], xy[1], 0.0])
 
     def __repr__(self):
         return f"Extrusion(outline={self.outline.tolist()!r}, height={self.height!r})"
@@ -495,6 +534,10 @@ class TwistedPrism(TargetShape):
     @property
     def volume(self):
         return _polygon_area(self.polygon) * self.height
+
+    @property
+    def centroid(self):
+        return np.zeros(3)  # symmetric about the origin
 
     def __repr__(self):
         return f"TwistedPrism(sides={self.sides}, radius={self.radius!r}, height={self.height!r}, twist={self.twist!r})"

@@ -52,6 +52,11 @@ class MeshShape(TargetShape):
     def volume(self):
         return self._volume
 
+    @property
+    def centroid(self):
+        """The centre of mass of the closed triangle mesh (exact for its triangles)."""
+        return np.asarray(self.mesh.center_mass, dtype=float)
+
     def __repr__(self):
         return f"MeshShape({self.label})"
 

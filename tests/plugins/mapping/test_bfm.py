@@ -23,6 +23,20 @@ def test_coverage_measures_a_box_exactly_with_both_kernels():
     assert coverage(lat, 4, line, a, b, "box").max() == pytest.approx(1.0)
 
 
+def test_coverage_is_exactly_zero_where_the_region_does_not_reach():
+    # A density's support is where it is positive: round-off of the running sums must
+    # not leave specks of mass (they bent the c-transforms and broke mirror symmetry).
+    lat = _lattice(n=32, step=0.075)
+    sphere = A.Sphere(1.0)
+    line, a, b = intervals_from_inside_test(sphere.contains, lat, 4)
+    centres = np.stack(np.meshgrid(*[lat.centres(k) for k in range(3)], indexing="ij"), axis=-1)
+    far = np.linalg.norm(centres, axis=-1) > 1.0 + 2 * lat.step  # beyond every hat touching the ball
+    for kernel in ("box", "tent"):
+        c = coverage(lat, 4, line, a, b, kernel)
+        assert np.all(c[far] == 0.0)
+        assert np.array_equal(c > 0, np.flip(c > 0, axis=0))
+
+
 def test_density_of_a_template_from_its_boundary_triangles_matches_its_volume():
     from archcad_honeycombs import Honeycomb, HoneycombParams
     from archcad_ot.mapping import _boundary_triangles

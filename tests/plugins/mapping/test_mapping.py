@@ -66,6 +66,20 @@ def test_ot_onto_a_sphere_keeps_volume_fractions_and_snaps_the_boundary(block):
     assert 0.8 * FAST.samples < report["source_cells"] < 1.5 * FAST.samples
 
 
+def test_a_cube_maps_onto_a_ball_with_the_symmetry_of_both():
+    # Source and target are symmetric under every mirror x_k -> -x_k: so is the optimal map.
+    grid = Honeycomb().build(HoneycombParams(number=22, repeat=(4, 4, 4), edge=5), Context())
+    sphere = A.Sphere(12.0)
+    params = OTParams(samples=8000, snap_boundary=False)
+    images = OptimalTransport().map(grid, sphere, params, Context()).template.vertices
+    centre = grid.vertices.mean(axis=0)
+    index = {tuple(np.rint((v - centre) / 2.5).astype(int)): i for i, v in enumerate(grid.vertices)}
+    for axis in range(3):
+        mirror = np.array([index[(*k[:axis], -k[axis], *k[axis + 1 :])] for k in index])
+        reflected = images[mirror] * np.where(np.arange(3) == axis, -1.0, 1.0)
+        assert np.abs(images[list(index.values())] - reflected).max() < 1e-5 * sphere.radius
+
+
 def test_nearest_sample_images_without_snapping_stay_near_the_surface(block):
     sphere = A.Sphere(12.0)
     params = OTParams(samples=4000, interpolation="nearest", snap_boundary=False)
@@ -195,8 +209,8 @@ def test_named_targets_map_a_22_block_without_inverted_cells(name):
 
 
 def test_cells_inverted_by_snapping_are_repaired():
-    # A cube block in a cone: the closest points of vertices near the apex fold cells.
-    block = Honeycomb().build(HoneycombParams(number=22, repeat=(3, 3, 3), edge=10), Context())
+    # A cube block in a cone: the closest points of vertices near the apex fold a cell.
+    block = Honeycomb().build(HoneycombParams(number=22, repeat=(2, 2, 2), edge=10), Context())
     cone = NAMED["cone"]
     result = OptimalTransport().map(block, cone, OTParams(samples=8000), Context())
     repair = result.report["snap_repair"]
@@ -208,13 +222,15 @@ def test_cells_inverted_by_snapping_are_repaired():
 
 
 def test_a_cell_folded_over_a_sharp_edge_gives_back_part_of_its_snapping():
-    block = Honeycomb().build(HoneycombParams(number=22, repeat=(3, 3, 3), edge=10), Context())
+    block = Honeycomb().build(HoneycombParams(number=22, repeat=(4, 4, 4), edge=10), Context())
     prism = NAMED["twisted prism"]
     result = OptimalTransport().map(block, prism, OTParams(samples=8000), Context())
     repair = result.report["snap_repair"]
     q = mapping_quality(block, result.template, prism)
+    assert repair["inverted_after_snap"] > 0
     assert q["inverted_cells"] == repair["inverted_after_repair"] == 0
-    assert 0 < repair["left_off_surface"] < 20
+    surface = 5**3 - 3**3  # vertices on the block's boundary
+    assert 0 < repair["left_off_surface"] < surface // 2
     assert q["boundary_distance_max"] < 2 * result.report["grid_step"]
 
 

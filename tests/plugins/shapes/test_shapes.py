@@ -6,7 +6,7 @@ from pydantic import ValidationError
 
 from archcad.context import Context
 from archcad.errors import GeometryError
-from archcad.target import Difference, Union
+from archcad.target import Difference, TargetShape, Transformed, Union, rotation_matrix, sobol_centroid
 
 SHAPE_CASES = [
     A.Sphere(2.0),
@@ -29,6 +29,18 @@ def test_volume_matches_monte_carlo_and_samples_lie_inside(shape):
     estimate = np.prod(hi - lo) * shape.contains(u).mean()
     assert estimate == pytest.approx(shape.volume, rel=0.01)
     assert shape.contains(shape.sample(5000, rng)).all()
+
+
+@pytest.mark.parametrize(
+    "shape",
+    [*SHAPE_CASES, Transformed(A.Revolution([0, 2], [1, 0]), rotation_matrix([30, 0, 10]), [1, 2, 3])],
+    ids=repr,
+)
+def test_the_exact_centroid_is_the_centre_of_mass(shape):
+    # Against the generic quasi-Monte-Carlo estimate of the base class (~1e-4 of the box).
+    estimate = sobol_centroid(shape.contains, shape.bounds, log2_points=20)
+    assert np.abs(shape.centroid - estimate).max() < 1e-3 * np.ptp(shape.bounds, axis=0).max()
+    assert type(shape).centroid is not TargetShape.centroid
 
 
 @pytest.mark.parametrize("shape", SHAPE_CASES, ids=repr)
@@ -92,6 +104,9 @@ def test_mesh_targets_need_a_watertight_mesh(tmp_path):
     from archcad_shapes.meshes import load_mesh
 
     box = trimesh.creation.box(extents=[1, 2, 3])
+    cone = trimesh.creation.cone(radius=1.0, height=2.0, sections=64)  # apex up, base at z = 0
+    cone.export(tmp_path / "cone.stl")
+    assert load_mesh(tmp_path / "cone.stl", "file").centroid == pytest.approx([0, 0, 0.5], abs=1e-9)
     good = tmp_path / "box.stl"
     box.export(good)
     shape = load_mesh(good, "target.params.file")
