@@ -139,10 +139,13 @@ def finish(
     rng: np.random.Generator,
     cache: DofCache,
     report: dict,
+    caps: dict[int, int] | None = None,
 ) -> TopologyResult | None:
     """Modules for a feasible graph, or None when some node has no admissible module.
 
-    ``required`` (n_c,) bool marks the cells the graph had to keep.
+    ``required`` (n_c,) bool marks the cells the graph had to keep. A node without
+    a module gets, in ``caps``, a largest degree one below the one that failed (a
+    search that reads it avoids the same dead end).
     """
     template = problem.template
     graph = graph_of(template, cactus)
@@ -154,6 +157,10 @@ def finish(
     empty = [node for node, lib in libraries.items() if not lib.modules]
     if empty:
         report["nodes_without_module"] = report.get("nodes_without_module", 0) + len(empty)
+        if caps is not None:
+            for node in empty:
+                degree = graph.degree(node)
+                caps[node] = min(caps.get(node, degree), degree - 1)
         return None
     assembly = assemble_modules(template, graph, libraries, prefer=params.modules)
     dof_of = {lib.modules[i]: lib.dofs[i] for lib in libraries.values() for i in range(len(lib.modules))}
