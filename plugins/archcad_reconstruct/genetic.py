@@ -19,20 +19,35 @@ from dataclasses import dataclass
 import numpy as np
 
 from archcad.context import Progress
-from archcad.topology.cactus import TREE_METHODS, Cactus, CactusProblem, close_dropping, close_tree, grow_tree
+from archcad.topology.cactus import (
+    TREE_METHODS,
+    Cactus,
+    CactusProblem,
+    TreeCactus,
+    close_dropping,
+    close_tree,
+    grow_tree,
+)
+from archcad.topology.cycles import CycleSearch
 
 __all__ = ["GAOutcome", "decode", "run_ga"]
 
 PENALTY = 1000.0
+CYCLE_SEEDING_SECONDS = 0.3
+"""At most this long drawing cycle cacti for the first generation."""
 
 
 def decode(problem: CactusProblem, bits: np.ndarray, tie_break: np.ndarray, n_bc: int):
     """(fitness, TreeCactus or None) of a chromosome; deterministic.
 
-    Two trees are decoded from the same priorities - the minimum spanning tree (few,
+    A chromosome whose edges already form a feasible cactus with n_bc cycles is
+    itself. Otherwise two trees are decoded from the same priorities - the minimum spanning tree (few,
     long cycles) and one grown by squares of selected edges (many short cycles) - and
     the fitter is kept.
     """
+    itself = _feasible_as_is(problem, bits, n_bc)
+    if itself is not None:
+        return 0.0, itself
     priority = tie_break + (~bits.astype(bool)) * 1.0
     best = (PENALTY * 2, None)
     for method in ("mst", "squares"):
@@ -40,6 +55,36 @@ def decode(problem: CactusProblem, bits: np.ndarray, tie_break: np.ndarray, n_bc
         if found[0] < best[0]:
             best = found
     return best
+
+
+def _feasible_as_is(problem: CactusProblem, bits: np.ndarray, n_bc: int) -> TreeCactus | None:
+    """The selected edges themselves, if they already form a feasible cactus with n_bc cycles."""
+    edges = np.flatnonzero(bits)
+    if edges.size == 0:
+        return None
+    ends = problem.edges[edges]
+    nodes = np.unique(ends)
+    if edges.size - nodes.size + 1 != n_bc or not problem.allowed[nodes].all():
+        return None
+    if problem.strict and not np.isin(np.flatnonzero(problem.required), nodes).all():
+        return None
+    if np.bincount(ends.ravel())[nodes].min() < 2:
+        return None
+    import networkx as nx
+
+    graph = nx.Graph()
+    for e, (u, v) in zip(edges.tolist(), ends.tolist(), strict=True):
+        graph.add_edge(u, v, id=e)
+    if not nx.is_connected(graph):
+        return None
+    for block in nx.biconnected_component_edges(graph):
+        block_nodes = {n for edge in block for n in edge}
+        if len(block) > 1 and (len(block) != len(block_nodes) or len(block) < 4):
+            return None  # a block that is not a single cycle of 4 edges or more
+    root = int(nodes[0])
+    tree = {graph[u][v]["id"] for u, v in nx.bfs_edges(graph, root)}
+    closing = sorted(set(edges.tolist()) - tree)
+    return TreeCactus(tree, set(nodes.tolist()), set(), closing, [], covered=True)
 
 
 def _decode_tree(problem: CactusProblem, priority: np.ndarray, method: str, n_bc: int):
@@ -64,15 +109,28 @@ def _decode_tree(problem: CactusProblem, priority: np.ndarray, method: str, n_bc
     return dropped, closed
 
 
-def initial_population(problem: CactusProblem, size: int, rng: np.random.Generator) -> np.ndarray:
-    """(size, n_edges) bool: half random edge selections, half graphs from drawn trees.
+def initial_population(
+    problem: CactusProblem,
+    size: int,
+    rng: np.random.Generator,
+    cycles: CycleSearch | None = None,
+    deadline: float = float("inf"),
+) -> np.ndarray:
+    """(size, n_edges) bool: random edge selections, graphs from drawn trees, and from short cycles.
 
     The drawn half (depth-first, spanning and square-grown trees with all the closing
     edges they take) spreads the first generation over the whole range of cycle
-    counts, as a GA's seeding with known feasible designs does.
+    counts, as a GA's seeding with known feasible designs does. With ``cycles`` (n_bc
+    near the top of the range, where trees rarely reach) a quarter more are cacti of
+    n_bc short cycles from the greedy strategy's cycle search.
     """
     n_edges = problem.edges.shape[0]
     population = rng.random((size, n_edges)) < 0.5
+    if cycles is not None:
+        seeds = cycles.cacti(rng, min(deadline, time.perf_counter() + CYCLE_SEEDING_SECONDS))
+        for i, cactus in zip(range(size // 2, size // 2 + size // 4), seeds, strict=False):
+            population[i] = False
+            population[i, list(cactus.edges)] = True
     for i in range(size // 2):
         tree, preferred = grow_tree(problem, rng, method=TREE_METHODS[i % len(TREE_METHODS)])
         if tree is None:
@@ -92,8 +150,13 @@ class GAOutcome:
     reached: frozenset[int]
 
 
-def run_ga(problem: CactusProblem, params, seed: int, progress: Progress, start: float) -> GAOutcome:
-    """Minimise |u_bc - n_bc| over edge selections; stop at the first exact graph."""
+def run_ga(
+    problem: CactusProblem, params, seed: int, progress: Progress, start: float, caps: dict[int, int] | None = None
+) -> GAOutcome:
+    """Minimise |u_bc - n_bc| over edge selections; stop at the first exact graph.
+
+    ``caps``: largest degrees of nodes whose modules failed, for the cycle seeding.
+    """
     from pymoo.algorithms.soo.nonconvex.ga import GA
     from pymoo.core.callback import Callback
     from pymoo.core.problem import Problem
@@ -105,6 +168,7 @@ def run_ga(problem: CactusProblem, params, seed: int, progress: Progress, start:
 
     n_edges = problem.edges.shape[0]
     tie_break = np.random.default_rng(seed).random(n_edges) * 0.5
+    cycles = CycleSearch(problem, params.n_bc, caps=caps) if problem.strict else None
     decoded: dict[bytes, tuple[float, object]] = {}
     reached: set[int] = set()
 
@@ -156,7 +220,9 @@ def run_ga(problem: CactusProblem, params, seed: int, progress: Progress, start:
 
     algorithm = GA(
         pop_size=params.population,
-        sampling=initial_population(problem, params.population, np.random.default_rng(seed)),
+        sampling=initial_population(
+            problem, params.population, np.random.default_rng(seed), cycles, start + params.time_limit
+        ),
         crossover=UniformCrossover(),
         mutation=BitflipMutation(prob=1.0, prob_var=params.mutation),
         repair=CactusRepair(),

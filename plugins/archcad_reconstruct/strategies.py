@@ -163,7 +163,7 @@ class GeneticStrategy(_Reconstruction):
         for run in range(1_000_000):
             if time.perf_counter() - start > params.time_limit:
                 return
-            outcome = run_ga(graph_problem, params, seed + run, context.progress, start)
+            outcome = run_ga(graph_problem, params, seed + run, context.progress, start, caps)
             generations += outcome.generations
             attempts[0] = generations
             reached |= outcome.reached

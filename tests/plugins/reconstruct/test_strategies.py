@@ -42,6 +42,40 @@ def test_result_meets_every_constraint(registry, name, n_bc):
 
 
 @pytest.mark.parametrize("name", ["greedy", "ga"])
+def test_the_top_of_the_range_is_reached(registry, name):
+    # 3 x 3 x 4 cubes: 34 boundary cells, 11 cycles at most (squares sharing single cells).
+    plugin, Params = strategy(registry, name)
+    template = cube_block(4, 3, 3)
+    problem = TopologyProblem(template, 0.5, boundary_tubes=False)
+    result = plugin.reconstruct(problem, Params(n_bc=11, time_limit=20), Context(seed=2))
+    check = check_graph(template.graph(), result.graph, np.flatnonzero(template.boundary_cells))
+    assert check.ok, check.violations
+    assert check.u_bc == 11
+
+
+def test_a_chromosome_that_is_a_feasible_cactus_decodes_to_itself():
+    from archcad_reconstruct.genetic import _feasible_as_is, decode
+    from archcad_reconstruct.problem import cactus_problem
+
+    from archcad.topology.cycles import CycleSearch
+
+    template = cube_block(4, 3, 3)
+    problem = cactus_problem(template, "boundary")
+    cactus = next(CycleSearch(problem, 9).cacti(np.random.default_rng(0), float("inf")))
+    bits = np.zeros(problem.edges.shape[0], dtype=bool)
+    bits[list(cactus.edges)] = True
+    tie_break = np.zeros(bits.size)
+    fitness, closed = decode(problem, bits, tie_break, 9)
+    assert fitness == 0.0 and closed.cactus(9) == cactus
+    # One edge more closes a second cycle through a block: no longer a cactus as it is.
+    extra = next(e for e in range(bits.size) if not bits[e] and set(problem.edges[e].tolist()) <= set(cactus.nodes))
+    bits[extra] = True
+    assert _feasible_as_is(problem, bits, 10) is None
+    bits[extra] = False
+    assert _feasible_as_is(problem, bits, 8) is None  # the count must match too
+
+
+@pytest.mark.parametrize("name", ["greedy", "ga"])
 def test_same_seed_same_design(registry, name):
     plugin, Params = strategy(registry, name)
     problem = TopologyProblem(cube_block(3, 3, 2), 0.5)
