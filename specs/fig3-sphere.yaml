@@ -2,8 +2,8 @@
 # mobile module on every cell. Two tetrahedra touch a single other cell and cannot be
 # on a cycle, so boundary cells are kept first, not at any cost (keep: boundary_first).
 # Among admissible modules the stiffest are chosen (modules: fewest_dof). The mobility
-# depends on the graph the seed draws: seeds 0-9 give 7, 3, 2, 3, 5, -, 5, 4, 4, 8 DOF
-# (seed 5 finds no graph whose every cell has an admissible module); seed 1 gives the
+# depends on the graph the seed draws: seeds 0-9 give 7, 3, 2, 3, 5, 0, 5, 4, 4, 8 DOF
+# (seed 5: a graph found after ~2,500 draws whose mobile modules lock up); seed 1 gives the
 # paper's 3. With the smallest modules (fewest_faces) the same graphs give 6-13.
 version: 1
 name: fig3-sphere
