@@ -100,7 +100,6 @@ class CycleSearch:
         self.required = frozenset(np.flatnonzero(problem.required).tolist())
         self.restarts = 0
         self._cycles: list[tuple[frozenset, tuple]] | None = None
-        self._priority: np.ndarray | None = None
 
     @property
     def plausible(self) -> bool:
@@ -134,39 +133,13 @@ class CycleSearch:
             if found is not None:
                 yield self._cactus(*found)
 
-    def decode(self, priority: np.ndarray, deadline: float) -> Cactus | None:
-        """One deterministic search that prefers cycles and bridges of low edge ``priority``.
-
-        A genetic algorithm's repair: the chromosome's edge priorities pick the cycles.
-        """
-        if not self.plausible:
-            return None
-        if self._cycles is None:
-            self._prepare()
-        self._priority = np.asarray(priority, dtype=float)
-        try:
-            self._steps = 0
-            found = self._search({}, {}, [], None, deadline)
-        finally:
-            self._priority = None
-        return None if found is None else self._cactus(*found)
-
     def _cactus(self, cycles, bridges, nodes) -> Cactus:
         edges = {e for i in cycles for e in self._cycles[i][1]} | set(bridges)
         return Cactus(tuple(sorted(nodes)), tuple(sorted(edges)), self.k)
 
-    def _rank(self, i: int, rng) -> float:
-        """Tie-break between cycles: random, or the mean priority of their edges."""
-        if self._priority is None:
-            return rng.random()
-        edges = self._cycles[i][1]
-        return float(self._priority[list(edges)].mean())
-
-    def _ordered(self, links: list[tuple], rng) -> list[tuple]:
-        if self._priority is None:
-            return [links[j] for j in rng.permutation(len(links))]
-        edge = self._edge_id
-        return sorted(links, key=lambda p: (sum(self._priority[edge[a, b]] for a, b in itertools.pairwise(p)), p))
+    @staticmethod
+    def _ordered(links: list[tuple], rng: np.random.Generator) -> list[tuple]:
+        return [links[j] for j in rng.permutation(len(links))]
 
     # -- choosing the cycles
     def _fits(self, degree: dict[int, int], nodes, extra: int = 0) -> bool:
@@ -197,7 +170,7 @@ class CycleSearch:
             for i in self._through[v]:
                 joins = self._possible(group, degree, i)
                 if joins is not None:
-                    options.append((len(self._cycles[i][0]), -joins, self._rank(i, rng), i))
+                    options.append((len(self._cycles[i][0]), -joins, rng.random(), i))
             if not options:
                 return None  # no cycle can hold v any more
             if best is None or len(options) < len(best):
@@ -226,7 +199,7 @@ class CycleSearch:
             joined = self._join(group, degree, rng)
             return None if joined is None else (cycles, *joined)
         more = [
-            (len(self._cycles[i][0]), self._rank(i, rng), i)
+            (len(self._cycles[i][0]), rng.random(), i)
             for i in range(len(self._cycles))
             if self._possible(group, degree, i) == 1
         ]

@@ -1,14 +1,17 @@
 """The genetic algorithm (pymoo) over edge selections, with a repair that makes a cactus.
 
 A chromosome has one bit per shared face (edge of the full graph). The repair
-decodes it deterministically: a minimum spanning tree that prefers selected edges,
-and a tree grown by squares of selected edges, each with optional leaves pruned and
-closing edges packed; the fitter of the two is kept. The
-individual is then rewritten to the repaired graph (Lamarckian repair). Half of the
-first generation is drawn from spanning trees (as the greedy strategy draws them),
-the other half at random. The fitness is how far the requested n_bc lies outside the interval of cycle counts
-that graph's tree allows (0: feasible with exactly n_bc), or a large penalty
-plus the number of uncovered leaves when the tree's leaves cannot all be closed.
+decodes it deterministically: selected edges that already form a feasible cactus
+with n_bc cycles are kept as they are; otherwise a minimum spanning tree that
+prefers selected edges and a tree grown by squares of selected edges are built,
+each with optional leaves pruned and closing edges packed, and the fitter of the
+two is kept. The individual is then rewritten to the repaired graph (Lamarckian
+repair). Half of the first generation is drawn from spanning trees (as the greedy
+strategy draws them), a quarter, where the cycle search can hold the required
+cells, are its cacti of short cycles, and the rest is random. The fitness is how
+far the requested n_bc lies outside the interval of cycle counts that graph's tree
+allows (0: feasible with exactly n_bc), or a large penalty plus the number of
+uncovered leaves when the tree's leaves cannot all be closed.
 """
 
 from __future__ import annotations
