@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from archcad.structure import Template
+from archcad.topology.cactus import CactusProblem
 
 REPO = Path(__file__).resolve().parents[1]
 SPECS = REPO / "specs"
@@ -35,3 +37,17 @@ def cube_block(nx: int, ny: int, nz: int, size: float = 1.0) -> Template:
                     ]
                 )
     return Template.from_cells(vertices * size, cells, ["cube"] * len(cells), np.eye(3) * size)
+
+
+def as_graph(template: Template, cactus) -> nx.Graph:
+    """The cactus's kept cells and edges as a networkx graph over cell indices."""
+    graph = nx.Graph()
+    graph.add_nodes_from(cactus.nodes)
+    graph.add_edges_from(template.cell_pairs[list(cactus.edges)].tolist())
+    return graph
+
+
+def problem_for(template: Template, keep_all: bool = False) -> CactusProblem:
+    """The cactus problem of a template: boundary cells (or all) required, every cell allowed."""
+    required = np.ones(template.n_cells, bool) if keep_all else template.boundary_cells.copy()
+    return CactusProblem(template.n_cells, template.cell_pairs, required, np.ones(template.n_cells, bool))

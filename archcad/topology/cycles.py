@@ -137,14 +137,11 @@ class CycleSearch:
         edges = {e for i in cycles for e in self._cycles[i][1]} | set(bridges)
         return Cactus(tuple(sorted(nodes)), tuple(sorted(edges)), self.k)
 
-    @staticmethod
-    def _ordered(links: list[tuple], rng: np.random.Generator) -> list[tuple]:
-        return [links[j] for j in rng.permutation(len(links))]
-
     # -- choosing the cycles
-    def _fits(self, degree: dict[int, int], nodes, extra: int = 0) -> bool:
+    def _fits(self, degree: dict[int, int], nodes) -> bool:
+        """Whether putting ``nodes`` on one more cycle (degree + 2 each) keeps every cap."""
         caps = self.caps
-        return all(degree.get(n, 0) + 2 + extra <= caps[n] for n in nodes if n in caps)
+        return all(degree.get(n, 0) + 2 <= caps[n] for n in nodes if n in caps)
 
     def _possible(self, group: dict[int, int], degree: dict[int, int], i: int) -> int | None:
         """How many groups cycle ``i`` joins, or None if it meets one group twice or breaks a cap."""
@@ -236,14 +233,17 @@ class CycleSearch:
         bridges: list[int] = []
         nodes = set(group)
         groups = len(parent)
-        for link in self._ordered(singles, rng) + self._ordered(doubles, rng):
+        links = [singles[j] for j in rng.permutation(len(singles))] + [
+            doubles[j] for j in rng.permutation(len(doubles))
+        ]
+        for link in links:
             if groups == 1:
                 break
             u, v = link[0], link[-1]
             a, b = find(group[u]), find(group[v])
             if a == b or (len(link) == 3 and link[1] in nodes):
                 continue
-            if degree[u] + 1 > caps.get(u, degree[u] + 1) or degree[v] + 1 > caps.get(v, degree[v] + 1):
+            if any(n in caps and degree[n] + 1 > caps[n] for n in (u, v)):
                 continue
             parent[a] = b
             groups -= 1

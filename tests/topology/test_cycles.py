@@ -4,27 +4,13 @@ from __future__ import annotations
 
 import time
 
-import networkx as nx
 import numpy as np
-from cells import cube_block
+from cells import as_graph, cube_block, problem_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from archcad.topology import check_graph
-from archcad.topology.cactus import CactusProblem
 from archcad.topology.cycles import CycleSearch, short_cycles
-
-
-def as_graph(template, cactus) -> nx.Graph:
-    graph = nx.Graph()
-    graph.add_nodes_from(cactus.nodes)
-    graph.add_edges_from(template.cell_pairs[list(cactus.edges)].tolist())
-    return graph
-
-
-def problem_for(template, keep_all: bool = False) -> CactusProblem:
-    required = np.ones(template.n_cells, bool) if keep_all else template.boundary_cells.copy()
-    return CactusProblem(template.n_cells, template.cell_pairs, required, np.ones(template.n_cells, bool))
 
 
 def first(search: CycleSearch, seed: int, seconds: float = 2.0):
