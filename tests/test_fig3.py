@@ -11,6 +11,8 @@ from cells import SPECS
 import archcad
 from archcad.errors import ArchcadWarning
 
+pytestmark = pytest.mark.slow  # four full builds; the bundled fig3 specs also build in tests/test_specs.py
+
 
 @pytest.fixture(scope="module")
 def designs(tmp_path_factory):

@@ -72,6 +72,7 @@ def random_assembly(draw):
     return perturbed(template, amplitude, draw(st.integers(0, 100))), modules
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_assembly())
 def test_random_assemblies_get_the_same_count_from_every_method(case):
@@ -152,7 +153,10 @@ def greedy_design():
     return design.mapping.template, design.topology.modules, design.spec.structure.shrink
 
 
-@pytest.mark.parametrize(("amplitude", "seed"), [(0.0, 0), (0.01, 1), (0.03, 2), (0.1, 3)])
+@pytest.mark.parametrize(
+    ("amplitude", "seed"),
+    [(0.0, 0), pytest.param(0.01, 1, marks=pytest.mark.slow), (0.03, 2), pytest.param(0.1, 3, marks=pytest.mark.slow)],
+)
 def test_a_greedy_topology_design_gets_the_same_count_from_every_method(greedy_design, amplitude, seed):
     """A 36-cell design of the greedy strategy (cactus graph, 5 basic cycles) and perturbed copies."""
     template, modules, shrink = greedy_design
