@@ -263,6 +263,7 @@ def module_library(
     admissibility: Admissibility = "free_two_edges",
     cache: DofCache | None = None,
     key: str | None = None,
+    batched: bool = True,
 ) -> ModuleLibrary:
     """Up to ``size`` admissible modules of ``cell`` containing the ``required`` faces.
 
@@ -271,9 +272,9 @@ def module_library(
     order of size when there are few, otherwise the small ones and then random ones
     (seeded by the cell's shape key). ``admissibility`` is the solely-connected rule
     (:func:`solely_connected`, the ``required`` faces being the connections).
+    ``batched`` counts the candidates' mobility in stacks (the same library).
     """
-    if admissibility not in SHARED_EDGES:
-        raise ValueError(f"admissibility must be one of {', '.join(ADMISSIBILITY)}, got {admissibility!r}")
+    _check_admissibility(admissibility)
     cache = cache if cache is not None else DofCache()
     faces = set(template.faces_of(cell))
     if not required <= faces:
@@ -281,24 +282,30 @@ def module_library(
     optional = frozenset(faces - required) if optional is None else frozenset(optional - required)
     if key is None:
         key = cell_shape_keys(template, [cell], shrink)[0]
-    first = int(template.cell_offsets[cell])
-    request = (
-        key,
-        tuple(sorted(f - first for f in required)),
-        tuple(sorted(f - first for f in optional)),
-        size,
-        budget,
-        admissibility,
-    )
-    local = cache.libraries.get(request)
+    job = _job(template, cell, required, optional, size, budget, admissibility, key)
+    local = cache.libraries.get(job.request)
     if local is None:
         cache.library_misses += 1
-        local = _build_library(
-            template, cell, required, optional, shrink, counter, size, budget, admissibility, cache, key
-        )
-        cache.libraries[request] = local
+        if batched:
+            local = _build_libraries(template, [job], shrink, counter, cache)[job.request]
+        else:
+            local = _build_library(
+                template, cell, required, optional, shrink, counter, size, budget, admissibility, cache, key
+            )
+        cache.libraries[job.request] = local
     else:
         cache.library_hits += 1
+    return _library(template, cell, required, local)
+
+
+def _check_admissibility(admissibility: str) -> None:
+    if admissibility not in SHARED_EDGES:
+        raise ValueError(f"admissibility must be one of {', '.join(ADMISSIBILITY)}, got {admissibility!r}")
+
+
+def _library(template: Template, cell: int, required: frozenset[int], local: _LocalLibrary) -> ModuleLibrary:
+    """A cached library in the face ids of ``cell``."""
+    first = int(template.cell_offsets[cell])
     modules = tuple(Module(cell, frozenset(first + k for k in m)) for m in local.modules)
     return ModuleLibrary(cell, required, modules, local.dofs, local.candidates, local.exhaustive)
 
@@ -349,35 +356,64 @@ def graph_libraries(
     admissibility: Admissibility = "free_two_edges",
     cache: DofCache | None = None,
     counter: DofCounter = module_dof,
+    batched: bool = True,
 ) -> dict[int, ModuleLibrary]:
     """The :func:`module_library` of every node of ``graph``, by node (a library may be empty).
 
     A node's required faces are those of its graph edges (the ``faces`` edge
     attribute); its optional faces are its other faces, boundary faces only when
     ``problem.boundary_tubes`` is on. Congruent cells share one library (``cache``).
+    ``batched`` builds the missing libraries together (:func:`_build_libraries`:
+    the same libraries and cache statistics, several times faster); off, one after
+    the other.
     """
     template = problem.template
     cache = cache if cache is not None else DofCache()
     boundary = template.boundary_faces
     nodes = sorted(graph.nodes)
     keys = cell_shape_keys(template, nodes, problem.shrink)
-    libraries = {}
+    asked = []
     for node, key in zip(nodes, keys, strict=True):
         required = frozenset(data["faces"][node] for _, _, data in graph.edges(node, data=True))
         optional = frozenset(f for f in template.faces_of(node) if problem.boundary_tubes or not boundary[f])
-        libraries[node] = module_library(
-            template,
-            node,
-            required,
-            problem.shrink,
-            counter,
-            optional=optional,
-            size=size,
-            budget=budget,
-            admissibility=admissibility,
-            cache=cache,
-            key=key,
-        )
+        asked.append((node, required, optional, key))
+    if not batched:
+        return {
+            node: module_library(
+                template,
+                node,
+                required,
+                problem.shrink,
+                counter,
+                optional=optional,
+                size=size,
+                budget=budget,
+                admissibility=admissibility,
+                cache=cache,
+                key=key,
+                batched=False,
+            )
+            for node, required, optional, key in asked
+        }
+    _check_admissibility(admissibility)
+    jobs: dict[tuple[object, ...], _Job] = {}
+    requests = []
+    for node, required, optional, key in asked:
+        job = _job(template, node, required, optional, size, budget, admissibility, key)
+        requests.append(job.request)
+        if job.request not in cache.libraries:
+            jobs.setdefault(job.request, job)  # the first node of a shape builds it, as in turn
+    built = _build_libraries(template, list(jobs.values()), problem.shrink, counter, cache)
+    libraries = {}
+    for (node, required, _, _), request in zip(asked, requests, strict=True):
+        local = cache.libraries.get(request)
+        if local is None:
+            cache.library_misses += 1
+            local = built[request]
+            cache.libraries[request] = local
+        else:
+            cache.library_hits += 1
+        libraries[node] = _library(template, node, required, local)
     return libraries
 
 
@@ -404,3 +440,337 @@ def _candidates(optional: list[int], budget: int, rng: np.random.Generator) -> I
         if subset not in seen:
             seen.add(subset)
             yield subset
+
+
+# ---------------------------------------------------------------- batched library building
+@dataclass(frozen=True)
+class _Job:
+    """A library to build: the request it is cached under and what :func:`_build_library` takes."""
+
+    request: tuple[object, ...]
+    cell: int
+    required: frozenset[int]
+    optional: frozenset[int]
+    size: int
+    budget: int
+    admissibility: Admissibility
+    key: str
+
+
+def _job(
+    template: Template,
+    cell: int,
+    required: frozenset[int],
+    optional: frozenset[int],
+    size: int,
+    budget: int,
+    admissibility: Admissibility,
+    key: str,
+) -> _Job:
+    """The library request of ``cell`` (``optional`` without the required faces), in local face ids."""
+    faces = set(template.faces_of(cell))
+    if not required <= faces:
+        raise ValueError(f"required faces {sorted(required - faces)} are not faces of cell {cell}")
+    optional = frozenset(optional - required)
+    first = int(template.cell_offsets[cell])
+    request = (
+        key,
+        tuple(sorted(f - first for f in required)),
+        tuple(sorted(f - first for f in optional)),
+        size,
+        budget,
+        admissibility,
+    )
+    return _Job(request, cell, required, optional, size, budget, admissibility, key)
+
+
+CountKey = tuple[str, tuple[int, ...]]
+"""A mobility count's cache key: (shape key, local face ids)."""
+
+
+class _Walk:
+    """The candidate walk of :func:`_build_library` for one job, resumable where a count is missing.
+
+    Candidates are taken in the same order and judged by the same rule; a count
+    is taken from the cache, else from the counts ``staged`` by a batch (moved into
+    the cache when used, so the cache ends as the sequential walk leaves it), else
+    the walk stops and :meth:`wanted` names the counts it needs next.
+    """
+
+    def __init__(self, template: Template, job: _Job) -> None:
+        self.job = job
+        self.first = int(template.cell_offsets[job.cell])
+        self.adjacency = face_adjacency(template, job.cell)
+        local_optional = sorted(f - self.first for f in job.optional)
+        self.candidates = _candidates(local_optional, job.budget, np.random.default_rng(int(job.key[:16], 16)))
+        self.ahead: list[tuple[frozenset[int], CountKey | None]] = []
+        self.next = 0  # first candidate of ``ahead`` not yet examined
+        self.modules: list[tuple[int, ...]] = []
+        self.dofs: list[int] = []
+        self.examined = 0
+        self.done = False
+
+    def _entry(self, i: int) -> tuple[frozenset[int], CountKey | None] | None:
+        """The i-th candidate from the walk's position and its count key (None: not admissible)."""
+        while len(self.ahead) <= self.next + i:
+            extra = next(self.candidates, None)
+            if extra is None:
+                return None
+            job = self.job
+            chosen = job.required | {self.first + k for k in extra}
+            admissible = len(chosen) >= 2 and not solely_connected(
+                chosen, self.adjacency, job.admissibility, job.required
+            )
+            local = (job.key, tuple(sorted(f - self.first for f in chosen))) if admissible else None
+            self.ahead.append((chosen, local))
+        return self.ahead[self.next + i]
+
+    def advance(self, cache: DofCache, staged: dict[CountKey, int]) -> None:
+        """Examine candidates until the library is full, the candidates run out or a count is missing."""
+        while not self.done:
+            entry = self._entry(0)
+            if entry is None:
+                self.done = True
+                break
+            _, local = entry
+            if local is not None:
+                if local in cache.counts:
+                    cache.hits += 1
+                    dof = cache.counts[local]
+                elif local in staged:
+                    cache.misses += 1
+                    dof = cache.counts[local] = staged[local]
+                else:
+                    return
+            self.next += 1
+            self.examined += 1
+            if local is not None and dof > 0:
+                self.modules.append(local[1])
+                self.dofs.append(dof)
+                self.done = len(self.modules) >= self.job.size
+        self.ahead = self.ahead[self.next :]
+        self.next = 0
+
+    def wanted(self, cache: DofCache, staged: dict[CountKey, int], lookahead: bool) -> list[tuple[CountKey, Module]]:
+        """The unknown counts of the next candidates that could fill the library (all mobile, say).
+
+        Without ``lookahead`` only the first one (what the sequential walk counts next).
+        """
+        need = self.job.size - len(self.modules) if lookahead else 1
+        out = []
+        i = 0
+        while need > 0:
+            entry = self._entry(i)
+            if entry is None:
+                break
+            i += 1
+            chosen, local = entry
+            if local is None:
+                continue
+            known = cache.counts.get(local, staged.get(local))
+            if known is None:
+                out.append((local, Module(self.job.cell, chosen)))
+                need -= 1
+            elif known > 0:
+                need -= 1
+        return out
+
+    def result(self) -> _LocalLibrary:
+        n_optional = len(self.job.optional)
+        examined = self.examined
+        exhaustive = 2**n_optional <= self.job.budget and examined == 2**n_optional
+        return _LocalLibrary(tuple(self.modules), tuple(self.dofs), examined, exhaustive)
+
+
+def _build_libraries(
+    template: Template, jobs: Sequence[_Job], shrink: float, counter: DofCounter, cache: DofCache
+) -> dict[tuple[object, ...], _LocalLibrary]:
+    """The libraries of ``jobs`` (distinct requests), each the one :func:`_build_library` gives.
+
+    All walks advance until each lacks a count; the counts they need next (the next
+    candidates that could fill each library) are computed together by
+    :func:`_count_modules`, and so on. Counts computed but never reached are dropped,
+    so the cache and its hit/miss statistics end as after the walks one by one.
+    """
+    walks = [_Walk(template, job) for job in jobs]
+    staged: dict[CountKey, int] = {}
+    lookahead = counter is module_dof  # another counter is called exactly as often as in turn
+    active = walks
+    while True:
+        for walk in active:
+            walk.advance(cache, staged)
+        active = [walk for walk in active if not walk.done]
+        if not active:
+            break
+        wanted: dict[CountKey, Module] = {}
+        for walk in active:
+            for local, module in walk.wanted(cache, staged, lookahead):
+                wanted.setdefault(local, module)
+        staged.update(_count_modules(template, wanted, shrink, counter))
+    return {walk.job.request: walk.result() for walk in walks}
+
+
+STACK = 256
+"""Matrices per stacked SVD call (bounds the memory of a batch)."""
+
+
+def _count_modules(
+    template: Template, wanted: dict[CountKey, Module], shrink: float, counter: DofCounter
+) -> dict[CountKey, int]:
+    """n_DOF of each wanted module, as ``counter`` gives it.
+
+    With the core's count (:func:`module_dof`), a module's J_v is cut from its cell's
+    :class:`_FullModule` and the ranks of equally shaped J_v are decided together
+    (:func:`~archcad.kinematics.batched.stacked_nullities`, the dense rule of
+    ``count_dof``). A module ``count_dof`` would not decide densely (more than
+    ``DENSE_LIMIT`` coordinates), a cell whose walls are near degenerate, and a
+    decision that is not clear-cut go to ``count_dof`` itself.
+    """
+    from archcad.kinematics.batched import stacked_nullities
+
+    counts: dict[CountKey, int] = {}
+
+    def alone(local: CountKey, module: Module) -> None:
+        counts[local] = counter(assemble(template, [module], shrink))
+
+    if counter is not module_dof:
+        for local, module in wanted.items():
+            alone(local, module)
+        return counts
+    stacks: dict[tuple[int, ...], list[tuple[CountKey, Module, np.ndarray, int]]] = {}
+
+    def decide(items: list[tuple[CountKey, Module, np.ndarray, int]]) -> None:
+        nullity, clear = stacked_nullities(np.stack([item[2] for item in items]))
+        for (local, module, _, parts), null, ok in zip(items, nullity.tolist(), clear.tolist(), strict=True):
+            if ok:
+                counts[local] = null - 6 * parts
+            else:
+                alone(local, module)
+
+    by_cell: dict[int, list[tuple[CountKey, Module]]] = {}
+    for local, module in wanted.items():
+        by_cell.setdefault(module.cell, []).append((local, module))
+    for cell, items in by_cell.items():
+        full = _FullModule.of(template, cell, shrink)
+        for local, module in items:
+            system = full.system(module.faces) if full is not None else None
+            if system is None:
+                alone(local, module)
+                continue
+            matrix, parts = system
+            stack = stacks.setdefault(matrix.shape, [])
+            stack.append((local, module, matrix, parts))
+            if len(stack) >= STACK:
+                decide(stack)
+                stack.clear()
+    for stack in stacks.values():
+        if stack:
+            decide(stack)
+    return counts
+
+
+@dataclass(frozen=True)
+class _FullModule:
+    """Every half-tube of one cell alone: the walls, J_v rows and vertices its modules select from.
+
+    A module of the cell alone is the sub-structure of the walls on its faces: the
+    same vertices (the shrunken corners and each half-tube's own far ends), the
+    same walls in the same vertex order, so the rows ``count_dof`` builds for it
+    (each wall's 3k - 6 rigidity rows, a hinge edge once) are rows of this cell's
+    J_v restricted to the module's vertices.
+    """
+
+    first: int
+    wall_face: np.ndarray
+    """(n_w,) local face of each wall."""
+    walls: np.ndarray
+    """(n_w, 4) vertex ids."""
+    jacobian: np.ndarray
+    """(n_rows, 3 n_v) dense J_v of every wall's own rows (hinge edges twice)."""
+    pair_wall: np.ndarray
+    pair_key: np.ndarray
+    plane_wall: np.ndarray
+    touching: tuple[int, ...]
+    """Bit mask, per local face, of the faces sharing a corner with it."""
+
+    @classmethod
+    def of(cls, template: Template, cell: int, shrink: float) -> _FullModule | None:
+        """The full module of ``cell``, or None when its walls are near degenerate (count them alone)."""
+        from archcad.errors import GeometryError
+        from archcad.kinematics import WallConstraints
+        from archcad.tolerances import DEGENERATE_AREA, DEGENERATE_EDGE
+
+        faces = template.faces_of(cell)
+        try:
+            structure = assemble(template, [Module(cell, frozenset(faces))], shrink)
+        except GeometryError:
+            return None
+        points = structure.vertices - template.cell_centres[cell]
+        walls = structure.wall_vertices.reshape(-1, 4)
+        corners = points[walls]
+        edges = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+        diagonal = np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1])
+        area = 0.5 * np.linalg.norm(diagonal, axis=1)
+        # ten times the checks of Linkage: no module of this cell can fail them
+        if not (
+            np.isfinite(points).all()
+            and edges.min() > 10 * DEGENERATE_EDGE * edges.max()
+            and np.all(area > 10 * DEGENERATE_AREA * edges.max(axis=1) ** 2)
+        ):
+            return None
+        constraints = WallConstraints.build(points, walls.ravel(), structure.wall_offsets, merge_shared=False)
+        rows, cols, values = constraints.jacobian_entries(points)
+        jacobian = np.zeros((constraints.n_rows, 3 * points.shape[0]))
+        jacobian[rows, cols] = values
+        first = int(template.cell_offsets[cell])
+        corner_sets = [set(template.face(f).tolist()) for f in faces]
+        touching = tuple(
+            sum(1 << j for j, other in enumerate(corner_sets) if j != i and own & other)
+            for i, own in enumerate(corner_sets)
+        )
+        pairs = constraints.pairs
+        return cls(
+            first=first,
+            wall_face=structure.tube_face[structure.wall_tube] - first,
+            walls=walls,
+            jacobian=jacobian,
+            pair_wall=constraints.pair_wall,
+            pair_key=pairs[:, 0] * points.shape[0] + pairs[:, 1],
+            plane_wall=constraints.plane_wall,
+            touching=touching,
+        )
+
+    def system(self, faces: frozenset[int]) -> tuple[np.ndarray, int] | None:
+        """(J_v of the module on ``faces``, its connected parts); None above the dense limit."""
+        from archcad.kinematics.rank import DENSE_LIMIT
+
+        local = np.fromiter((f - self.first for f in faces), dtype=np.int64, count=len(faces))
+        chosen = np.zeros(len(self.touching), dtype=bool)
+        chosen[local] = True
+        on = chosen[self.wall_face]
+        used = np.unique(self.walls[on])
+        if 3 * used.size > DENSE_LIMIT:
+            return None
+        pair_rows = np.flatnonzero(on[self.pair_wall])
+        _, once = np.unique(self.pair_key[pair_rows], return_index=True)
+        rows = np.concatenate([pair_rows[once], self.pair_wall.size + np.flatnonzero(on[self.plane_wall])])
+        columns = (3 * used[:, None] + np.arange(3)).ravel()
+        return self.jacobian[np.ix_(rows, columns)], self._parts(local.tolist())
+
+    def _parts(self, faces: list[int]) -> int:
+        """Connected parts of the half-tubes on ``faces`` (tubes sharing a corner are connected)."""
+        left = sum(1 << f for f in faces)
+        parts = 0
+        while left:
+            parts += 1
+            front = left & -left
+            while front:
+                left &= ~front
+                grown = 0
+                rest = front
+                while rest:
+                    bit = rest & -rest
+                    grown |= self.touching[bit.bit_length() - 1]
+                    rest &= ~bit
+                front = grown & left
+        return parts
