@@ -18,11 +18,13 @@ a sweep worker builds do.
 ``--scaling`` instead times module selection and assembly alone (libraries for every
 node of a cactus graph, then S7) on #22 blocks of 4^3 ... 10^3 cubes, unmapped
 (congruent cells: one library per cell shape) and with every vertex jittered (no
-two cells congruent: every library computed, the baseline without any reuse,
-measured in the same run), and prints the fitted growth exponent of CPU seconds
-against cells (1: linear) and the cost per cell.
+two cells congruent: every library computed, the case of a mapped design), and
+prints the fitted growth exponent of CPU seconds against cells (1: linear) and the
+cost per cell. The jittered libraries are built batched (the default) and, as the
+baseline measured in the same run, one by one (``batched=False``); the two must be
+identical, and the ratio of their times is printed.
 
-    python benchmarks/bench_topology.py --scaling [--sizes 4 6 8 10]
+    python benchmarks/bench_topology.py --scaling [--sizes 4 6 8 10] [--sequential-cells 1000]
 
 ``--local-dofs`` checks the solely-connected rule with the kinematics core: for
 every module of one cell of each kind of #1, #14 and #22 (mapped onto a sphere, so
@@ -143,8 +145,8 @@ def square_cactus(template, k: int) -> nx.Graph:
     return connection_graph(template, edges)
 
 
-def scaling(sizes: list[int], jitter_cells: int) -> None:
-    """Seconds for module libraries + assembly against cells, and the fitted exponent."""
+def scaling(sizes: list[int], jitter_cells: int, sequential_cells: int) -> None:
+    """Seconds for module libraries + assembly against cells, and the fitted exponents."""
     from archcad.structure import Module
     from archcad.structure.template import Template
     from archcad.topology import DofCache, assemble_modules, check_graph, graph_libraries
@@ -158,9 +160,13 @@ def scaling(sizes: list[int], jitter_cells: int) -> None:
     )
     dof_of(assemble(warm_up.template, [Module(0, frozenset(warm_up.template.faces_of(0)))], 0.5))  # compile once
     print("module selection + assembly on #22 k^3 blocks, cactus of 2x2 squares (libraries of 4, budget 128);")
-    print("CPU seconds of this process (BLAS limited to one thread)")
-    print(f"{'k':>3} {'cells':>6} {'u_bc':>5} {'unmapped s':>11} {'warm s':>8} {'jittered s':>11} {'N_bc ok':>8}")
+    print("CPU seconds of this process (BLAS limited to one thread); jittered: batched, then one by one")
+    print(
+        f"{'k':>3} {'cells':>6} {'u_bc':>5} {'unmapped s':>11} {'warm s':>8} {'jittered s':>11} "
+        f"{'one by one s':>13} {'ratio':>6} {'identical':>9} {'N_bc ok':>8}"
+    )
     rows = []
+    nan = float("nan")
     for k in sizes:
         design = archcad.Pipeline.from_text(
             f"version: 1\ntemplate: {{plugin: honeycomb, params: {{number: 22, repeat: [{k}, {k}, {k}], edge: 10}}}}\n"
@@ -174,32 +180,49 @@ def scaling(sizes: list[int], jitter_cells: int) -> None:
         jittered = Template(
             template.vertices + jitter, template.face_vertices, template.face_offsets, template.cell_offsets
         )
-        cold, jittered_cache = DofCache(), DofCache()
+        cold = DofCache()
         times = []
         n_bc_ok = True
-        runs = [(template, cold), (template, cold)]  # the second finds every library in the cache
+        runs = [(template, cold, True), (template, cold, True)]  # the second finds every library in the cache
         if template.n_cells <= jitter_cells:
-            runs.append((jittered, jittered_cache))
-        for t, cache in runs:
+            runs.append((jittered, DofCache(), True))
+            if template.n_cells <= sequential_cells:
+                runs.append((jittered, DofCache(), False))
+        found = []
+        for t, cache, batched in runs:
             problem = TopologyProblem(t, 0.5, boundary_tubes=True)
             start = time.process_time()  # CPU time: steadier than wall time on a shared machine
-            libraries = graph_libraries(problem, graph, size=4, budget=128, cache=cache)
+            libraries = graph_libraries(problem, graph, size=4, budget=128, cache=cache, batched=batched)
             assembly = assemble_modules(t, graph, libraries)
             times.append(time.process_time() - start)
             n_bc_ok &= assembly.n_bc == check.u_bc
+            found.append((libraries, assembly.modules))
+        times += [nan] * (4 - len(times))
+        identical = "yes" if len(found) < 4 else ("yes" if found[2] == found[3] else "NO")
         rows.append((template.n_cells, times))
         print(
             f"{k:>3} {template.n_cells:>6} {check.u_bc:>5} {times[0]:>11.3f} {times[1]:>8.3f} "
-            f"{times[2] if len(times) > 2 else float('nan'):>11.3f} "
-            f"{'yes' if n_bc_ok else 'NO':>8}"
+            f"{times[2]:>11.3f} {times[3]:>13.3f} {times[3] / times[2]:>6.2f} {identical:>9} "
+            f"{'yes' if n_bc_ok else 'NO':>8}",
+            flush=True,
         )
-    for label, column in (("unmapped (cold cache)", 0), ("unmapped (warm cache)", 1), ("jittered", 2)):
-        timed = [(n, t[column]) for n, t in rows if len(t) > column]
+    columns = (
+        ("unmapped (cold cache)", 0),
+        ("unmapped (warm cache)", 1),
+        ("jittered, batched", 2),
+        ("jittered, one by one", 3),
+    )
+    for label, column in columns:
+        timed = [(n, t[column]) for n, t in rows if not np.isnan(t[column])]
         if len(timed) < 2:
             continue
         slope = np.polyfit(np.log([n for n, _ in timed]), np.log([t for _, t in timed]), 1)[0]
         per_cell = 1e3 * timed[-1][1] / timed[-1][0]
         print(f"{label}: time ~ cells^{slope:.2f}; {per_cell:.2f} ms per cell at {timed[-1][0]} cells")
+    ratios = [(n, t[3] / t[2]) for n, t in rows if not np.isnan(t[3])]
+    if ratios:
+        listed = ", ".join(f"{r:.2f} at {n}" for n, r in ratios)
+        print(f"one by one / batched (same run): {listed}")
 
 
 def local_dofs() -> None:
@@ -277,9 +300,12 @@ def main() -> None:
             parser = argparse.ArgumentParser()
             parser.add_argument("--scaling", action="store_true")
             parser.add_argument("--sizes", nargs="+", type=int, default=[4, 6, 8, 10])
-            parser.add_argument("--jitter-cells", type=int, default=216, help="jittered blocks up to this size")
+            parser.add_argument("--jitter-cells", type=int, default=1000, help="jittered blocks up to this size")
+            parser.add_argument(
+                "--sequential-cells", type=int, default=1000, help="one-by-one baseline up to this size"
+            )
             args = parser.parse_args()
-            scaling(args.sizes, args.jitter_cells)
+            scaling(args.sizes, args.jitter_cells, args.sequential_cells)
         else:
             run()
 

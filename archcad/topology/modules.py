@@ -25,6 +25,14 @@ motion, a reflection and a scale. Congruent cells - the cells of an unmapped blo
 and the cells of the same template in every design of a sweep - share them, so
 building the libraries of a graph costs time linear in its number of cells.
 :func:`graph_libraries` gives the library of every node of a graph.
+
+In a mapped design no two cells are congruent and every library is computed. The
+libraries are then built together (``batched``, the default): the candidate walks
+advance side by side, each module's J_v is cut from its cell's full module (every
+half-tube) and the ranks of equally shaped J_v are decided by one stacked SVD with
+``count_dof``'s dense rule, a decision that is not clear-cut being recounted by
+``count_dof`` itself; the libraries, counts and cache statistics are those of the
+walks one by one (``batched=False``).
 """
 
 from __future__ import annotations
@@ -551,12 +559,13 @@ class _Walk:
         self.ahead = self.ahead[self.next :]
         self.next = 0
 
-    def wanted(self, cache: DofCache, staged: dict[CountKey, int], lookahead: bool) -> list[tuple[CountKey, Module]]:
-        """The unknown counts of the next candidates that could fill the library (all mobile, say).
+    def wanted(self, cache: DofCache, staged: dict[CountKey, int]) -> list[tuple[CountKey, Module]]:
+        """The unknown counts of the next candidates that could fill the library (if all were mobile).
 
-        Without ``lookahead`` only the first one (what the sequential walk counts next).
+        The walk one by one counts every one of them: before each, fewer than ``size``
+        mobile modules can have been found.
         """
-        need = self.job.size - len(self.modules) if lookahead else 1
+        need = self.job.size - len(self.modules)
         out = []
         i = 0
         while need > 0:
@@ -589,12 +598,13 @@ def _build_libraries(
 
     All walks advance until each lacks a count; the counts they need next (the next
     candidates that could fill each library) are computed together by
-    :func:`_count_modules`, and so on. Counts computed but never reached are dropped,
-    so the cache and its hit/miss statistics end as after the walks one by one.
+    :func:`_count_modules`, and so on. Every count computed is one the walks one by
+    one would compute (:meth:`_Walk.wanted`), and a count enters the cache when a walk
+    uses it, so ``counter`` is called as often and the cache and its hit/miss
+    statistics end as after the walks one by one.
     """
     walks = [_Walk(template, job) for job in jobs]
     staged: dict[CountKey, int] = {}
-    lookahead = counter is module_dof  # another counter is called exactly as often as in turn
     active = walks
     while True:
         for walk in active:
@@ -604,7 +614,7 @@ def _build_libraries(
             break
         wanted: dict[CountKey, Module] = {}
         for walk in active:
-            for local, module in walk.wanted(cache, staged, lookahead):
+            for local, module in walk.wanted(cache, staged):
                 wanted.setdefault(local, module)
         staged.update(_count_modules(template, wanted, shrink, counter))
     return {walk.job.request: walk.result() for walk in walks}
