@@ -630,7 +630,7 @@ def _count_modules(
     """n_DOF of each wanted module, as ``counter`` gives it.
 
     With the core's count (:func:`module_dof`), a module's J_v is cut from its cell's
-    :class:`_FullModule` and the ranks of equally shaped J_v are decided together
+    :class:`_FullModule` (:func:`_full_modules`) and the ranks of equally shaped J_v are decided together
     (:func:`~archcad.kinematics.batched.stacked_nullities`, the dense rule of
     ``count_dof``). A module ``count_dof`` would not decide densely (more than
     ``DENSE_LIMIT`` coordinates), a cell whose walls are near degenerate, and a
@@ -660,8 +660,9 @@ def _count_modules(
     by_cell: dict[int, list[tuple[CountKey, Module]]] = {}
     for local, module in wanted.items():
         by_cell.setdefault(module.cell, []).append((local, module))
+    fulls = _full_modules(template, list(by_cell), shrink)
     for cell, items in by_cell.items():
-        full = _FullModule.of(template, cell, shrink)
+        full = fulls[cell]
         for local, module in items:
             system = full.system(module.faces) if full is not None else None
             if system is None:
@@ -693,79 +694,33 @@ class _FullModule:
     first: int
     wall_face: np.ndarray
     """(n_w,) local face of each wall."""
-    walls: np.ndarray
-    """(n_w, 4) vertex ids."""
+    vertex_faces: np.ndarray
+    """(n_v, n_faces) bool: the faces whose half-tube walls use each vertex."""
     jacobian: np.ndarray
     """(n_rows, 3 n_v) dense J_v of every wall's own rows (hinge edges twice)."""
-    pair_wall: np.ndarray
-    pair_key: np.ndarray
+    pair_walls: np.ndarray
+    """(n_pairs, 2) the walls holding each distinct vertex pair (twice the same when one)."""
+    pair_rows: np.ndarray
+    """(n_pairs,) a row of ``jacobian`` for each distinct pair (the rows of a pair are equal)."""
     plane_wall: np.ndarray
+    plane_rows: np.ndarray
     touching: tuple[int, ...]
     """Bit mask, per local face, of the faces sharing a corner with it."""
-
-    @classmethod
-    def of(cls, template: Template, cell: int, shrink: float) -> _FullModule | None:
-        """The full module of ``cell``, or None when its walls are near degenerate (count them alone)."""
-        from archcad.errors import GeometryError
-        from archcad.kinematics import WallConstraints
-        from archcad.tolerances import DEGENERATE_AREA, DEGENERATE_EDGE
-
-        faces = template.faces_of(cell)
-        try:
-            structure = assemble(template, [Module(cell, frozenset(faces))], shrink)
-        except GeometryError:
-            return None
-        points = structure.vertices - template.cell_centres[cell]
-        walls = structure.wall_vertices.reshape(-1, 4)
-        corners = points[walls]
-        edges = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
-        diagonal = np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1])
-        area = 0.5 * np.linalg.norm(diagonal, axis=1)
-        # ten times the checks of Linkage: no module of this cell can fail them
-        if not (
-            np.isfinite(points).all()
-            and edges.min() > 10 * DEGENERATE_EDGE * edges.max()
-            and np.all(area > 10 * DEGENERATE_AREA * edges.max(axis=1) ** 2)
-        ):
-            return None
-        constraints = WallConstraints.build(points, walls.ravel(), structure.wall_offsets, merge_shared=False)
-        rows, cols, values = constraints.jacobian_entries(points)
-        jacobian = np.zeros((constraints.n_rows, 3 * points.shape[0]))
-        jacobian[rows, cols] = values
-        first = int(template.cell_offsets[cell])
-        corner_sets = [set(template.face(f).tolist()) for f in faces]
-        touching = tuple(
-            sum(1 << j for j, other in enumerate(corner_sets) if j != i and own & other)
-            for i, own in enumerate(corner_sets)
-        )
-        pairs = constraints.pairs
-        return cls(
-            first=first,
-            wall_face=structure.tube_face[structure.wall_tube] - first,
-            walls=walls,
-            jacobian=jacobian,
-            pair_wall=constraints.pair_wall,
-            pair_key=pairs[:, 0] * points.shape[0] + pairs[:, 1],
-            plane_wall=constraints.plane_wall,
-            touching=touching,
-        )
 
     def system(self, faces: frozenset[int]) -> tuple[np.ndarray, int] | None:
         """(J_v of the module on ``faces``, its connected parts); None above the dense limit."""
         from archcad.kinematics.rank import DENSE_LIMIT
 
-        local = np.fromiter((f - self.first for f in faces), dtype=np.int64, count=len(faces))
+        local = [f - self.first for f in faces]
+        used = np.flatnonzero(self.vertex_faces[:, local].any(axis=1))
+        if 3 * used.size > DENSE_LIMIT:
+            return None
         chosen = np.zeros(len(self.touching), dtype=bool)
         chosen[local] = True
         on = chosen[self.wall_face]
-        used = np.unique(self.walls[on])
-        if 3 * used.size > DENSE_LIMIT:
-            return None
-        pair_rows = np.flatnonzero(on[self.pair_wall])
-        _, once = np.unique(self.pair_key[pair_rows], return_index=True)
-        rows = np.concatenate([pair_rows[once], self.pair_wall.size + np.flatnonzero(on[self.plane_wall])])
+        rows = np.concatenate([self.pair_rows[on[self.pair_walls].any(axis=1)], self.plane_rows[on[self.plane_wall]]])
         columns = (3 * used[:, None] + np.arange(3)).ravel()
-        return self.jacobian[np.ix_(rows, columns)], self._parts(local.tolist())
+        return self.jacobian[rows][:, columns], self._parts(local)
 
     def _parts(self, faces: list[int]) -> int:
         """Connected parts of the half-tubes on ``faces`` (tubes sharing a corner are connected)."""
@@ -784,3 +739,152 @@ class _FullModule:
                     rest &= ~bit
                 front = grown & left
         return parts
+
+
+def _full_modules(template: Template, cells: Sequence[int], shrink: float) -> dict[int, _FullModule | None]:
+    """The :class:`_FullModule` of each of ``cells``, built for all of them at once.
+
+    The vertices are built as :func:`~archcad.structure.tubes.assemble` builds those of
+    a module alone (the shrunken corners ``a_i(V)``, then each half-tube's far ends
+    ``a_i(V)`` plus its half-tube shift), numbered cell by cell; the rigidity rows of
+    all walls come from one :class:`WallConstraints`. A cell whose walls are near
+    degenerate, or with an edge in three walls, gets None (count its modules alone).
+    """
+    from archcad.kinematics import WallConstraints
+    from archcad.structure.tubes import _half_translation, shrink_vertices
+    from archcad.tolerances import DEGENERATE_AREA, DEGENERATE_EDGE
+
+    cells_array = np.asarray(cells, dtype=np.int64)
+    if cells_array.size == 0:
+        return {}
+    first_face = template.cell_offsets[cells_array]
+    n_faces = template.cell_offsets[cells_array + 1] - first_face
+    faces = np.repeat(first_face, n_faces) + (
+        np.arange(n_faces.sum()) - np.repeat(np.cumsum(n_faces) - n_faces, n_faces)
+    )
+    face_batch = np.repeat(np.arange(cells_array.size), n_faces)  # position of each face's cell in ``cells``
+    # corners of every face in the face's order, and the next corner of the face
+    sizes = template.face_sizes[faces]
+    corner_face = np.repeat(np.arange(faces.size), sizes)
+    corner_pos = np.arange(sizes.sum()) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    corner_vertex = template.face_vertices[template.face_offsets[faces][corner_face] + corner_pos]
+    corner_next = np.arange(1, corner_vertex.size + 1)
+    corner_next[np.cumsum(sizes) - 1] = np.cumsum(sizes) - sizes
+    corner_batch = face_batch[corner_face]
+    # shrunken corners: one per distinct (cell, template vertex), as assemble numbers them
+    n_tv = template.n_vertices
+    keys, near = np.unique(corner_batch * n_tv + corner_vertex, return_inverse=True)
+    near = near.ravel()
+    key_batch, key_vertex = np.divmod(keys, n_tv)
+    centres = template.cell_centres[cells_array]
+    cell_points = shrink_vertices(template.vertices[key_vertex], centres[key_batch], shrink)
+    shift = _half_translation(template, faces, shrink)
+    end_points = cell_points[near] + shift[corner_face]
+    points = np.vstack([cell_points, end_points])
+    point_batch = np.concatenate([key_batch, corner_batch])
+    # number the vertices cell by cell: each cell's corners, then its far ends
+    order = np.argsort(point_batch, kind="stable")
+    renumber = np.empty_like(order)
+    renumber[order] = np.arange(order.size)
+    points = points[order] - centres[point_batch[order]]
+    point_batch = point_batch[order]
+    far = renumber[keys.size + np.arange(corner_vertex.size)]
+    near = renumber[near]
+    walls = np.column_stack([near, near[corner_next], far[corner_next], far])
+    wall_batch = corner_batch
+    # the checks of Linkage, ten times stricter, and assemble's edge-in-three-walls check
+    corners = points[walls]
+    edges = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+    area = 0.5 * np.linalg.norm(np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1]), axis=1)
+    n_batch = cells_array.size
+    longest = np.zeros(n_batch)
+    np.maximum.at(longest, wall_batch, edges.max(axis=1))
+    shortest = np.full(n_batch, np.inf)
+    np.minimum.at(shortest, wall_batch, edges.min(axis=1))
+    good = shortest > 10 * DEGENERATE_EDGE * longest
+    flat = ~(area > 10 * DEGENERATE_AREA * edges.max(axis=1) ** 2)
+    good[wall_batch[flat]] = False
+    good[point_batch[~np.isfinite(points).all(axis=1)]] = False
+    start, end = walls.ravel(), np.roll(walls, -1, axis=1).ravel()
+    _, edge_of, edge_count = np.unique(
+        np.minimum(start, end) * points.shape[0] + np.maximum(start, end), return_inverse=True, return_counts=True
+    )
+    good[np.repeat(wall_batch, 4)[edge_count[edge_of.ravel()] > 2]] = False
+    safe = np.where(np.isfinite(points), points, 0.0)
+    constraints = WallConstraints.build(
+        safe, walls.ravel(), np.arange(0, 4 * walls.shape[0] + 1, 4), merge_shared=False
+    )
+    rows, cols, values = constraints.jacobian_entries(safe)
+    pair_batch = wall_batch[constraints.pair_wall]
+    plane_batch = wall_batch[constraints.plane_wall]
+    n_pairs = constraints.pairs.shape[0]
+    # each cell's rows: its pairs in order, then its planes in order
+    pair_order = np.argsort(pair_batch, kind="stable")
+    plane_order = np.argsort(plane_batch, kind="stable")
+    pair_count = np.bincount(pair_batch, minlength=n_batch)
+    plane_count = np.bincount(plane_batch, minlength=n_batch)
+    pair_start = np.cumsum(pair_count) - pair_count
+    plane_start = np.cumsum(plane_count) - plane_count
+    local_row = np.empty(constraints.n_rows, dtype=np.int64)
+    local_row[pair_order] = np.arange(n_pairs) - np.repeat(pair_start, pair_count)
+    local_row[n_pairs + plane_order] = (
+        np.arange(plane_order.size) - np.repeat(plane_start, plane_count) + np.repeat(pair_count, plane_count)
+    )
+    row_batch = np.concatenate([pair_batch, plane_batch])
+    entry_batch = row_batch[rows]
+    entry_order = np.argsort(entry_batch, kind="stable")
+    entry_count = np.bincount(entry_batch, minlength=n_batch)
+    vertex_count = np.bincount(point_batch, minlength=n_batch)
+    vertex_start = np.cumsum(vertex_count) - vertex_count
+    wall_count = np.bincount(wall_batch, minlength=n_batch)
+    wall_start = np.cumsum(wall_count) - wall_count
+    entry_row = local_row[rows][entry_order]
+    entry_col = (cols - 3 * vertex_start[point_batch[cols // 3]])[entry_order]
+    entry_value = values[entry_order]
+    entry_start = np.cumsum(entry_count) - entry_count
+    wall_face = faces[corner_face] - np.repeat(first_face, n_faces)[corner_face]
+    # distinct vertex pairs: a representative row and the (one or two) walls holding each
+    pair_key = constraints.pairs[:, 0] * points.shape[0] + constraints.pairs[:, 1]
+    by_key = np.argsort(pair_key, kind="stable")
+    _, group_start, group_count = np.unique(pair_key[by_key], return_index=True, return_counts=True)
+    first_row, last_row = by_key[group_start], by_key[group_start + group_count - 1]
+    group_order = np.argsort(pair_batch[first_row], kind="stable")
+    first_row, last_row = first_row[group_order], last_row[group_order]
+    group_count_per_cell = np.bincount(pair_batch[first_row], minlength=n_batch)
+    group_cell_start = np.cumsum(group_count_per_cell) - group_count_per_cell
+    out: dict[int, _FullModule | None] = {}
+    for b, cell in enumerate(cells_array.tolist()):
+        if not good[b]:
+            out[cell] = None
+            continue
+        jacobian = np.zeros((pair_count[b] + plane_count[b], 3 * vertex_count[b]))
+        e = slice(entry_start[b], entry_start[b] + entry_count[b])
+        jacobian[entry_row[e], entry_col[e]] = entry_value[e]
+        w = slice(wall_start[b], wall_start[b] + wall_count[b])
+        g = slice(group_cell_start[b], group_cell_start[b] + group_count_per_cell[b])
+        own_planes = plane_order[plane_start[b] : plane_start[b] + plane_count[b]]
+        own_walls = walls[w] - vertex_start[b]
+        vertex_faces = np.zeros((vertex_count[b], n_faces[b]), dtype=bool)
+        vertex_faces[own_walls.ravel(), np.repeat(wall_face[w], 4)] = True
+        corner_sets = [set(template.face(f).tolist()) for f in template.faces_of(cell)]
+        out[cell] = _FullModule(
+            first=int(first_face[b]),
+            wall_face=wall_face[w],
+            vertex_faces=vertex_faces,
+            jacobian=jacobian,
+            pair_walls=np.column_stack([constraints.pair_wall[first_row[g]], constraints.pair_wall[last_row[g]]])
+            - wall_start[b],
+            pair_rows=local_row[first_row[g]],
+            plane_wall=constraints.plane_wall[own_planes] - wall_start[b],
+            plane_rows=local_row[n_pairs + own_planes],
+            touching=_touching(corner_sets),
+        )
+    return out
+
+
+def _touching(corner_sets: list[set[int]]) -> tuple[int, ...]:
+    """Bit mask, per face, of the other faces sharing a corner with it."""
+    return tuple(
+        sum(1 << j for j, other in enumerate(corner_sets) if j != i and own & other)
+        for i, own in enumerate(corner_sets)
+    )

@@ -202,3 +202,28 @@ def test_a_module_count_is_the_core_count():
     module = Module(0, frozenset(list(template.faces_of(0))[:3]))
     library = module_library(template, 0, module.faces, 0.5, module_dof, size=1, budget=1, admissibility="any")
     assert library.dofs == (count_dof(assemble(template, [module], 0.5)).n_dof,)
+
+
+@pytest.mark.parametrize("label", sorted(TEMPLATES))
+def test_a_module_matrix_has_the_singular_values_of_count_dofs_matrix(label):
+    from archcad.kinematics import Linkage
+    from archcad.topology.modules import _full_modules
+
+    template = jittered(label, seed=9, amplitude=0.1)
+    cells = list(range(min(template.n_cells, 8)))
+    fulls = _full_modules(template, cells, 0.5)
+    rng = np.random.default_rng(9)
+    for cell in cells:
+        faces = list(template.faces_of(cell))
+        for _ in range(4):
+            chosen = frozenset(f for f in faces if rng.random() < 0.5) or frozenset(faces[:1])
+            matrix, parts = fulls[cell].system(chosen)
+            structure = assemble(template, [Module(cell, chosen)], 0.5)
+            linkage = Linkage.from_arrays(structure.vertices, structure.wall_vertices, structure.wall_offsets)
+            rows, cols, values = linkage.constraints.jacobian_entries(linkage.reference)
+            expected = np.zeros((linkage.constraints.n_rows, linkage.n_coordinates))
+            expected[rows, cols] = values
+            assert matrix.shape == expected.shape and parts == linkage.n_parts
+            np.testing.assert_allclose(
+                scipy.linalg.svdvals(matrix), scipy.linalg.svdvals(expected), rtol=1e-9, atol=1e-12
+            )
