@@ -621,7 +621,7 @@ def _build_libraries(
 
 
 STACK = 256
-"""Matrices per stacked SVD call (bounds the memory of a batch)."""
+"""Matrices per stacked SVD call, and cells whose full modules are held at once (bounds memory)."""
 
 
 def _count_modules(
@@ -660,24 +660,36 @@ def _count_modules(
     by_cell: dict[int, list[tuple[CountKey, Module]]] = {}
     for local, module in wanted.items():
         by_cell.setdefault(module.cell, []).append((local, module))
-    fulls = _full_modules(template, list(by_cell), shrink)
-    for cell, items in by_cell.items():
-        full = fulls[cell]
-        for local, module in items:
-            system = full.system(module.faces) if full is not None else None
-            if system is None:
-                alone(local, module)
-                continue
-            matrix, parts = system
-            stack = stacks.setdefault(matrix.shape, [])
-            stack.append((local, module, matrix, parts))
-            if len(stack) >= STACK:
-                decide(stack)
-                stack.clear()
+    cells = list(by_cell)
+    for start in range(0, len(cells), STACK):  # full modules of at most STACK cells held at once
+        fulls = _full_modules(template, cells[start : start + STACK], shrink)
+        for cell, full in fulls.items():
+            _stack_cell(by_cell[cell], full, stacks, decide, alone)
     for stack in stacks.values():
         if stack:
             decide(stack)
     return counts
+
+
+def _stack_cell(
+    items: list[tuple[CountKey, Module]],
+    full: _FullModule | None,
+    stacks: dict[tuple[int, ...], list[tuple[CountKey, Module, np.ndarray, int]]],
+    decide: Callable[[list[tuple[CountKey, Module, np.ndarray, int]]], None],
+    alone: Callable[[CountKey, Module], None],
+) -> None:
+    """Put the J_v of each wanted module of one cell on the stack of its shape (decided when full)."""
+    for local, module in items:
+        system = full.system(module.faces) if full is not None else None
+        if system is None:
+            alone(local, module)
+            continue
+        matrix, parts = system
+        stack = stacks.setdefault(matrix.shape, [])
+        stack.append((local, module, matrix, parts))
+        if len(stack) >= STACK:
+            decide(stack)
+            stack.clear()
 
 
 @dataclass(frozen=True)
