@@ -86,17 +86,31 @@ def test_batched_libraries_are_the_sequential_ones_on_jittered_cells(label, rule
             assert dof == count_dof(assemble(template, [module], 0.5)).n_dof
 
 
-@settings(max_examples=12, deadline=None)
-@given(
-    label=st.sampled_from(sorted(TEMPLATES)),
-    seed=st.integers(0, 2**16),
-    amplitude=st.sampled_from([0.0, 1e-9, 1e-4, 0.01, 0.05, 0.1]),
-    size=st.integers(1, 6),
-)
-def test_batched_equals_sequential_for_any_jitter(label, seed, amplitude, size):
+JITTERS = {
+    "label": st.sampled_from(sorted(TEMPLATES)),
+    "seed": st.integers(0, 2**16),
+    "amplitude": st.sampled_from([0.0, 1e-9, 1e-4, 0.01, 0.05, 0.1, 0.2]),
+    "size": st.integers(1, 6),
+}
+
+
+def batched_equals_sequential(label, seed, amplitude, size):
     template = jittered(label, seed, amplitude)
     problem = TopologyProblem(template, 0.5, boundary_tubes=seed % 2 == 0)
     assert_same(*both(problem, random_graph(template, seed), size=size, budget=32))
+
+
+@settings(max_examples=4, deadline=None)
+@given(**JITTERS)
+def test_batched_equals_sequential_for_any_jitter(label, seed, amplitude, size):
+    batched_equals_sequential(label, seed, amplitude, size)
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None)
+@given(**JITTERS)
+def test_batched_equals_sequential_for_many_jitters(label, seed, amplitude, size):
+    batched_equals_sequential(label, seed, amplitude, size)
 
 
 def test_unmapped_blocks_reuse_libraries_as_before():
