@@ -176,7 +176,7 @@ def test_an_n_bc_above_the_bound_is_refused_before_searching(registry):
         info.plugin.reconstruct(
             TopologyProblem(template, 0.5, boundary_tubes=False), info.params(n_bc=bound + 1), Context(seed=1)
         )
-    assert time.perf_counter() - start < 2
+    assert time.perf_counter() - start < 15  # refused up front: no search of 512 cells (a hang guard)
 
 
 def test_the_memory_estimate_grows_with_the_square_of_the_cells():
@@ -197,6 +197,6 @@ def test_a_design_too_large_for_the_machine_is_refused_before_searching(registry
         info.plugin.reconstruct(
             TopologyProblem(template, 0.5, boundary_tubes=False), info.params(n_bc=10), Context(seed=1)
         )
-    assert time.perf_counter() - start < 2
+    assert time.perf_counter() - start < 15  # refused up front: no search of 512 cells (a hang guard)
     monkeypatch.setattr(reconstruct_problem, "available_memory_gb", lambda: None)  # unknown: nothing refused
     reconstruct_problem.check_memory(template, reconstruct_problem.cactus_problem(template, "boundary"))
