@@ -32,7 +32,7 @@ from archcad.kinematics.collisions import CollisionDetector, PlateCollisionDetec
 from archcad.kinematics.dof import DofResult, dof_of, flex_space
 from archcad.kinematics.independent import IndependentHinges, independent_hinges
 from archcad.kinematics.linkage import Linkage
-from archcad.kinematics.mobility import Mobility, finite_mobility, internal_flexes
+from archcad.kinematics.mobility import Mobility, classify_mobility
 from archcad.kinematics.motion import MotionScore, score_motion
 from archcad.kinematics.settings import KinematicsSettings, SamplingSettings, SimulationSettings
 from archcad.kinematics.simulation import Detector, Trajectory, follow
@@ -389,10 +389,7 @@ def _motion_plan(
 
 
 def _mobility(linkage: Linkage, basis: np.ndarray, dof: int, tol: float, residual_tol: float) -> Mobility:
-    if dof == 0:
-        return Mobility(0, 0, ())
-    flexes = internal_flexes(linkage, basis, linkage.reference)
-    return finite_mobility(linkage, flexes, tol=tol, band=RANK_BAND, residual_tol=residual_tol)
+    return classify_mobility(linkage, basis, dof, tol=tol, band=RANK_BAND, residual_tol=residual_tol)
 
 
 def _simulate(

@@ -48,6 +48,8 @@ NEWTON_ITERATIONS = 8
 DIRECT_LIMIT = 15000
 """Above this many coordinates minimum-norm solves are iterative (LSMR)."""
 LSMR_ITERATIONS = 2000
+REFINE_ITERATIONS = 60
+"""Most conjugate-gradient refinements of one exact minimum-norm solve (``exact=True``)."""
 
 
 class Detector(Protocol):
@@ -72,10 +74,13 @@ class MinimumNormSolver:
     number (tens for a mechanism away from singular configurations).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, direct_limit: int = DIRECT_LIMIT, exact: bool = False) -> None:
+        """``direct_limit``: most columns factorised directly; ``exact``: refine each solve (below)."""
         self._factor: SuperLU | None = None
         self._matrix: sp.csr_matrix | None = None
         self.factorisations = 0
+        self.direct_limit = int(direct_limit)
+        self.exact = bool(exact)
 
     @property
     def ready(self) -> bool:
@@ -84,7 +89,7 @@ class MinimumNormSolver:
     def factorise(self, matrix: sp.spmatrix) -> None:
         self._matrix = sp.csr_matrix(matrix)
         self.factorisations += 1
-        if matrix.shape[1] > DIRECT_LIMIT:
+        if matrix.shape[1] > self.direct_limit:
             self._factor = None
             return
         gram = (matrix.T @ matrix).tocsc()
@@ -102,9 +107,50 @@ class MinimumNormSolver:
         dx: np.ndarray
         if self._factor is None:
             dx = lsmr(self._matrix, rhs, atol=1e-12, btol=1e-12, maxiter=LSMR_ITERATIONS)[0]
+        elif self.exact:
+            dx = self._refined(np.asarray(self._matrix.T @ rhs))
         else:
             dx = self._factor.solve(np.asarray(self._matrix.T @ rhs))
         return dx
+
+    def _refined(self, normal_rhs: np.ndarray) -> np.ndarray:
+        """M^T M dx = M^T b by conjugate gradients preconditioned with the shifted factor.
+
+        The shift mu damps every direction of M with sigma^2 below about mu (sigma below
+        1.7e-5 for J_v): the plain solve shrinks its component by sigma^2 / (sigma^2 + mu),
+        and Newton with it converges only linearly (a ratio of 0.5 at sigma^2 = mu). The
+        preconditioned operator has eigenvalues sigma^2 / (sigma^2 + mu): all near 1 but
+        those few, so conjugate gradients removes the damping in about as many iterations
+        as there are such directions. The iterates stay in the row space (minimum norm)
+        while the residual is above rounding; below, the preconditioner would amplify
+        rounding along the null space by 1 / mu, so the iteration stops as soon as the
+        preconditioned residual stops decreasing.
+        """
+        assert self._factor is not None and self._matrix is not None
+        matrix, factor = self._matrix, self._factor
+        x = factor.solve(normal_rhs)
+        residual = normal_rhs - matrix.T @ (matrix @ x)
+        z = factor.solve(residual)
+        rz = float(residual @ z)
+        floor = (64 * np.finfo(float).eps) ** 2 * float(normal_rhs @ x)
+        direction = z
+        for _ in range(REFINE_ITERATIONS):
+            if not rz > floor:
+                break
+            product = matrix.T @ (matrix @ direction)
+            curvature = float(direction @ product)
+            if not curvature > 0:
+                break
+            alpha = rz / curvature
+            candidate = x + alpha * direction
+            next_residual = residual - alpha * product
+            next_z = factor.solve(next_residual)
+            next_rz = float(next_residual @ next_z)
+            if not next_rz < rz:  # rounding dominates: keep the last good iterate
+                break
+            x, residual, z = candidate, next_residual, next_z
+            direction, rz = z + (next_rz / rz) * direction, next_rz
+        return np.asarray(x)
 
 
 @dataclass(frozen=True)
