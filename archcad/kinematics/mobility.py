@@ -14,7 +14,9 @@ moving away from x0 along the configuration space and counting again:
    direction that exists only to first order the correction pulls the point back
    (second-order obstruction) and the path collapses;
 3. at the end point, a generic point of a branch, the linearised count equals the
-   branch's dimension (constant rank there).
+   branch's dimension (constant rank there). It is counted by inertia (the negative
+   pivots of J^T J - tol^2 I, :func:`~archcad.kinematics.rank.gram_inertia_nullity`):
+   one sparse factorisation, no basis, no dense work in the number of flexes.
 
 The finite count is the largest end-point count over a few random paths (all
 collapsing: zero), never more than the count at x0; the rest is infinitesimal.
@@ -36,6 +38,7 @@ import numpy as np
 
 from archcad.kinematics.dof import flex_space
 from archcad.kinematics.linkage import Linkage
+from archcad.kinematics.rank import gram_inertia_nullity
 from archcad.kinematics.simulation import MinimumNormSolver, _DrivenSystem, newton
 
 __all__ = ["COLLAPSED", "NOT_CONVERGED", "Mobility", "classify_mobility", "finite_mobility", "internal_flexes"]
@@ -51,6 +54,12 @@ HALVINGS = 2
 DIRECT_LIMIT = 400_000
 """Coordinates up to which the path corrections factorise M^T M directly (a 1,000-cell
 reconstructed design has about 24,000: 0.3 s a factorisation); LSMR above."""
+ACCEPT = 0.1
+"""A path's points are accepted with residuals up to ACCEPT x the rank threshold (or
+``residual_tol`` if larger): far below what could move a singular value across the
+threshold. At scale the corrections stall a little above 1e-9 (a 512-cell design:
+1.1e-9 to 1.6e-9 however often J is refactorised), so the simulation's 1e-9 would
+reject converged points."""
 COLLAPSED = -1
 """Path count of a path whose corrections pulled it back (a second-order obstruction)."""
 NOT_CONVERGED = -2
@@ -178,12 +187,12 @@ def finite_mobility(
         if rigid is not None:
             tangent -= rigid @ (rigid.T @ tangent)
         tangent = tangent.reshape(-1, 3)
-        end = _continue(system, linkage.reference, tangent / _size(tangent), residual_tol)
+        accept = max(residual_tol, ACCEPT * tol)
+        end = _continue(system, linkage.reference, tangent / _size(tangent), accept)
         if isinstance(end, int):
             counts.append(end)
             continue
-        space = flex_space(linkage, end, tol=tol, band=band, basis=False)
-        count = space.nullity - 6 * linkage.n_parts
+        count = _end_count(linkage, end, tol, band)
         counts.append(count)
         finite = max(finite, min(count, dof))
         if finite == dof:
@@ -192,6 +201,21 @@ def finite_mobility(
     # converged on any path are not (they may fail at a singular point, or numerically)
     conclusive = finite == dof or any(count != NOT_CONVERGED for count in counts)
     return Mobility(finite, dof - finite, tuple(counts), conclusive, 1)
+
+
+_END_COUNT = "inertia"
+"""How end points are counted: ``"inertia"`` (one sparse factorisation) or ``"flex_space"``
+(the full rank decision of :func:`flex_space`, O(n k^2) for k flexes; kept for comparison)."""
+
+
+def _end_count(linkage: Linkage, positions: np.ndarray, tol: float, band: float) -> int:
+    """Linearised DOF at ``positions``: by inertia, else (or if asked) by :func:`flex_space`."""
+    nullity = None
+    if _END_COUNT == "inertia":
+        nullity = gram_inertia_nullity(linkage.constraint_jacobian(positions), tol)
+    if nullity is None:
+        nullity = flex_space(linkage, positions, tol=tol, band=band, basis=False).nullity
+    return nullity - 6 * linkage.n_parts
 
 
 def _size(displacement: np.ndarray) -> float:

@@ -35,7 +35,7 @@ from scipy.sparse.linalg import splu
 
 from archcad.tolerances import GRAM_SHIFT
 
-__all__ = ["DENSE_LIMIT", "NullSpace", "null_space"]
+__all__ = ["DENSE_LIMIT", "NullSpace", "gram_inertia_nullity", "null_space"]
 
 DENSE_LIMIT = 180
 """Matrices with at most this many columns use the dense SVD."""
@@ -208,3 +208,38 @@ def _sparse(J: sp.csr_matrix, tol: float, band: float, want_basis: bool, expecte
     nullity, kept, dropped = _decide(sigma, n, tol)
     null = np.ascontiguousarray(block[:, :nullity]) if want_basis else None
     return NullSpace(n - nullity, nullity, null, sigma, kept, dropped, tol, band, "sparse")
+
+
+def gram_inertia_nullity(J: sp.spmatrix, tol: float, *, guard: float = 1e-3) -> int | None:
+    """Number of singular values of ``J`` at or below ``tol``, from one sparse factorisation; None if unsure.
+
+    By Sylvester's law of inertia the symmetric factorisation L D L^T of
+    :math:`J^T J - tol^2 I` has as many negative pivots as :math:`J^T J` has eigenvalues
+    below :math:`tol^2`: the nullity at threshold ``tol``, with no basis and no dense
+    work (one sparse LU, symmetric ordering, no pivoting, whose U holds D). None when
+    the factorisation pivoted off the diagonal or a pivot is within ``guard`` x tol^2 of
+    zero (its sign would be rounding): the caller then counts another way.
+    """
+    if not tol > 0:
+        raise ValueError(f"tol must be positive, got {tol}")
+    n = J.shape[1]
+    if n == 0:
+        return 0
+    J = sp.csr_matrix(J)
+    shift = tol * tol
+    gram = (J.T @ J).tocsc()
+    try:
+        factor = splu(
+            (gram - shift * sp.identity(n, format="csc")).tocsc(),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+    except RuntimeError:  # an exactly singular pivot
+        return None
+    if not np.array_equal(factor.perm_r, factor.perm_c):
+        return None
+    pivots = factor.U.diagonal()
+    if not np.all(np.isfinite(pivots)) or np.abs(pivots).min() < guard * shift:
+        return None
+    return int(np.count_nonzero(pivots < 0))
