@@ -108,47 +108,48 @@ class MinimumNormSolver:
         if self._factor is None:
             dx = lsmr(self._matrix, rhs, atol=1e-12, btol=1e-12, maxiter=LSMR_ITERATIONS)[0]
         elif self.exact:
-            dx = self._refined(np.asarray(self._matrix.T @ rhs))
+            dx = self._refined(np.asarray(rhs))
         else:
             dx = self._factor.solve(np.asarray(self._matrix.T @ rhs))
         return dx
 
-    def _refined(self, normal_rhs: np.ndarray) -> np.ndarray:
-        """M^T M dx = M^T b by conjugate gradients preconditioned with the shifted factor.
+    def _refined(self, rhs: np.ndarray) -> np.ndarray:
+        """Minimum-norm least squares M dx = rhs: conjugate gradients on M^T M dx = M^T rhs,
+        preconditioned with the shifted factor.
 
         The shift mu damps every direction of M with sigma^2 below about mu (sigma below
         1.7e-5 for J_v): the plain solve shrinks its component by sigma^2 / (sigma^2 + mu),
         and Newton with it converges only linearly (a ratio of 0.5 at sigma^2 = mu). The
         preconditioned operator has eigenvalues sigma^2 / (sigma^2 + mu): all near 1 but
         those few, so conjugate gradients removes the damping in about as many iterations
-        as there are such directions. The iterates stay in the row space (minimum norm)
-        while the residual is above rounding; below, the preconditioner would amplify
-        rounding along the null space by 1 / mu, so the iteration stops as soon as the
-        preconditioned residual stops decreasing.
+        as there are such directions. The iterates stay in the row space (minimum norm).
+        Each iterate lowers ||M dx - rhs|| in exact arithmetic; once rounding dominates
+        (the preconditioner amplifies it along the null space by 1 / mu) it no longer
+        does, and the iteration stops with the best iterate.
         """
         assert self._factor is not None and self._matrix is not None
         matrix, factor = self._matrix, self._factor
+        normal_rhs = np.asarray(matrix.T @ rhs)
         x = factor.solve(normal_rhs)
+        misfit = float(np.linalg.norm(matrix @ x - rhs))
         residual = normal_rhs - matrix.T @ (matrix @ x)
         z = factor.solve(residual)
         rz = float(residual @ z)
-        floor = (64 * np.finfo(float).eps) ** 2 * float(normal_rhs @ x)
         direction = z
         for _ in range(REFINE_ITERATIONS):
-            if not rz > floor:
-                break
             product = matrix.T @ (matrix @ direction)
             curvature = float(direction @ product)
-            if not curvature > 0:
+            if not (rz > 0 and curvature > 0):
                 break
             alpha = rz / curvature
             candidate = x + alpha * direction
-            next_residual = residual - alpha * product
-            next_z = factor.solve(next_residual)
-            next_rz = float(next_residual @ next_z)
-            if not next_rz < rz:  # rounding dominates: keep the last good iterate
+            candidate_misfit = float(np.linalg.norm(matrix @ candidate - rhs))
+            if not candidate_misfit < misfit:  # rounding dominates: keep the best iterate
                 break
-            x, residual, z = candidate, next_residual, next_z
+            x, misfit = candidate, candidate_misfit
+            residual = residual - alpha * product
+            z = factor.solve(residual)
+            next_rz = float(residual @ z)
             direction, rz = z + (next_rz / rz) * direction, next_rz
         return np.asarray(x)
 

@@ -281,6 +281,7 @@ class KinematicsSummary:
     collision_thickness: float | None = None
     collision_stops: tuple[CollisionStopRecord, ...] = ()
     motion: MotionSummary | None = None
+    mobility_conclusive: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -434,6 +435,7 @@ def kinematics_summary(result: KinematicsResult) -> KinematicsSummary:
         independent_hinges=() if independent is None else _ints(independent.hinges),
         independence_conditioning=None if independent is None else _num(independent.conditioning),
         mobility_paths=() if mobility is None else tuple(int(c) for c in mobility.path_counts),
+        mobility_conclusive=None if mobility is None else bool(mobility.conclusive),
         initial_angles=_row(result.initial_angles),
         trajectories=tuple(_trajectory_summary(t) for t in result.trajectories),
         configuration_space=None
@@ -657,6 +659,7 @@ def _kinematics_json(k: KinematicsSummary) -> dict[str, Any]:
         "independent_hinges": list(k.independent_hinges),
         "independence_conditioning": k.independence_conditioning,
         "mobility_paths": list(k.mobility_paths),
+        "mobility_conclusive": k.mobility_conclusive,
         "initial_angles": list(k.initial_angles),
         "trajectories": [_trajectory_json(t) for t in k.trajectories],
         "configuration_space": None
@@ -868,6 +871,7 @@ def _kinematics_from(doc: Mapping[str, Any]) -> KinematicsSummary:
         independent_hinges=_ints(doc.get("independent_hinges") or ()),
         independence_conditioning=_optional_float(doc.get("independence_conditioning")),
         mobility_paths=_ints(doc.get("mobility_paths") or ()),
+        mobility_conclusive=None if doc.get("mobility_conclusive") is None else bool(doc["mobility_conclusive"]),
         initial_angles=_read_row(doc.get("initial_angles") or ()),
         trajectories=tuple(_trajectory_from(t) for t in doc.get("trajectories") or ()),
         configuration_space=None
