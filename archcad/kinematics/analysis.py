@@ -32,9 +32,11 @@ from archcad.kinematics.collisions import CollisionDetector, PlateCollisionDetec
 from archcad.kinematics.dof import DofResult, dof_of, flex_space
 from archcad.kinematics.independent import IndependentHinges, independent_hinges
 from archcad.kinematics.linkage import Linkage
+from archcad.kinematics.mobility import DIRECT_LIMIT as MOBILITY_DIRECT_LIMIT
 from archcad.kinematics.mobility import Mobility, classify_mobility
 from archcad.kinematics.motion import MotionScore, score_motion
 from archcad.kinematics.settings import KinematicsSettings, SamplingSettings, SimulationSettings
+from archcad.kinematics.simulation import DIRECT_LIMIT as SIMULATION_DIRECT_LIMIT
 from archcad.kinematics.simulation import Detector, Trajectory, follow
 from archcad.tolerances import COLLISION_TOL, RANK_BAND
 
@@ -268,8 +270,18 @@ def analyse(
                 motion = score_motion(structure, *motion_points, settings.target_motion, tol=tol, basis=space.basis)
             except ValueError as exc:
                 raise KinematicsError(f"kinematics.target_motion: {exc}") from None
+    # above the simulation's direct limit LSMR stalls on reconstructed designs (a 1,000-cell
+    # one: not converged at the first step); a direct factor with exact solves follows them
+    large = linkage.n_coordinates > SIMULATION_DIRECT_LIMIT
     run = partial(
-        follow, linkage, linkage.reference, residual_tol=residual_tol, detector=tuple(detectors), base_vertices=base
+        follow,
+        linkage,
+        linkage.reference,
+        residual_tol=residual_tol,
+        detector=tuple(detectors),
+        base_vertices=base,
+        direct_limit=MOBILITY_DIRECT_LIMIT if large else SIMULATION_DIRECT_LIMIT,
+        exact=large,
     )
     trajectories: list[Trajectory] = []
     if simulate is not None and independent is not None:

@@ -203,6 +203,8 @@ def finite_mobility(
     return Mobility(finite, dof - finite, tuple(counts), conclusive, 1)
 
 
+_EXACT = True
+"""Exact minimum-norm corrections; False gives the plain shifted solve (kept for comparison)."""
 _END_COUNT = "inertia"
 """How end points are counted: ``"inertia"`` (one sparse factorisation) or ``"flex_space"``
 (the full rank decision of :func:`flex_space`, O(n k^2) for k flexes; kept for comparison)."""
@@ -230,7 +232,7 @@ def _continue(system: _DrivenSystem, x: np.ndarray, tangent: np.ndarray, tol: fl
     from an earlier step converges too slowly near singular directions); a step whose
     corrections do not converge is halved up to :data:`HALVINGS` times.
     """
-    solver = MinimumNormSolver(direct_limit=DIRECT_LIMIT, exact=True)
+    solver = MinimumNormSolver(direct_limit=DIRECT_LIMIT, exact=_EXACT)
     no_target = np.zeros(0)
     h, halvings = STEP, 0
     steps = 0

@@ -268,6 +268,8 @@ def follow(
     detector: Detector | Sequence[Detector] | None = None,
     base_vertices: np.ndarray | None = None,
     tangent: np.ndarray | None = None,
+    direct_limit: int = DIRECT_LIMIT,
+    exact: bool = False,
 ) -> Trajectory:
     """Drive the coordinate ``hinges`` along ``direction`` from normalised ``start`` (n, 3).
 
@@ -276,7 +278,8 @@ def follow(
     collision checks (the first that finds a pair stops the path); ``base_vertices``
     the structure vertices (mm) unused vertices are copied from. ``tangent`` (n, 3), a
     flex whose driven-angle rates are ``direction``, is the first step's predictor
-    (default: the minimum-norm flex with those rates).
+    (default: the minimum-norm flex with those rates). ``direct_limit`` and ``exact`` are
+    the :class:`MinimumNormSolver`'s.
     """
     detectors: tuple[Detector, ...] = (
         () if detector is None else tuple(detector) if isinstance(detector, Sequence) else (detector,)
@@ -288,7 +291,7 @@ def follow(
     direction = direction / norm if norm > 0 else direction
     first = None if tangent is None else np.asarray(tangent, dtype=float).reshape(-1, 3) / (norm if norm > 0 else 1.0)
     system = _DrivenSystem(linkage, hinges)
-    solver = MinimumNormSolver()
+    solver = MinimumNormSolver(direct_limit=direct_limit, exact=exact)
     history = _History(linkage, np.asarray(start, dtype=float).reshape(-1, 3))
     origin = history.phi[hinges].copy()
     h, refined, fresh = float(step), 0, False

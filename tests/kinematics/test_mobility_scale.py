@@ -80,7 +80,7 @@ def union(structures: list[SimpleNamespace], gap: float = 5.0) -> SimpleNamespac
     vertices, walls, offsets, hinge_walls, hinge_vertices = [], [], [0], [], []
     n_vertices = n_walls = 0
     for index, part in enumerate(structures):
-        vertices.append(np.asarray(part.vertices, dtype=float) + [index * gap, 0.0, 0.0])
+        vertices.append(np.asarray(part.vertices, dtype=float) + np.array([index * gap, 0.0, 0.0]))
         walls.append(np.asarray(part.wall_vertices) + n_vertices)
         offsets.extend((np.asarray(part.wall_offsets)[1:] + offsets[-1]).tolist())
         hinge_walls.append(np.asarray(part.hinge_walls) + n_walls)
