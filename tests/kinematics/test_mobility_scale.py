@@ -13,10 +13,11 @@ from kinematics_builders import cube_block, flat_vertex, fully_connected, half_t
 
 from archcad.kinematics import analyse
 from archcad.kinematics.dof import flex_space
+from archcad.kinematics.independent import independent_hinges
 from archcad.kinematics.linkage import Linkage
 from archcad.kinematics.rank import gram_inertia_nullity, null_space
 from archcad.kinematics.settings import KinematicsSettings
-from archcad.kinematics.simulation import MinimumNormSolver
+from archcad.kinematics.simulation import MinimumNormSolver, follow
 from archcad.tolerances import RANK_TOL
 
 DEGREE_3 = [2 * np.pi / 3] * 3  # 1 DOF, infinitesimal
@@ -138,3 +139,36 @@ def test_a_reconstructed_216_cell_design_moves_finitely():
     assert result is not None and result.n_dof > 100
     assert result.mobility is not None and result.mobility.conclusive
     assert (result.dof_finite, result.dof_infinitesimal) == (result.n_dof, 0)
+
+
+def test_exact_solves_follow_the_same_trajectory():
+    linkage = Linkage.from_structure(fully_connected(cube_block((2, 2, 1))))
+    space = flex_space(linkage)
+    hinges = independent_hinges(linkage.angle_jacobian(linkage.reference), space.basis, RANK_TOL).hinges
+    direction = np.zeros(hinges.size)
+    direction[0] = 1.0
+    runs = [
+        follow(
+            linkage,
+            linkage.reference,
+            hinges,
+            direction,
+            step=0.02,
+            max_steps=10,
+            residual_tol=1e-9,
+            frames=11,
+            exact=e,
+        )
+        for e in (False, True)
+    ]
+    assert runs[0].steps == runs[1].steps == 10
+    np.testing.assert_allclose(runs[1].angles, runs[0].angles, atol=1e-7)
+    assert runs[1].max_residual <= 1e-9
+
+
+def test_a_vertex_whose_paths_never_converge_is_reported_inconclusive():
+    result = analyse(flat_vertex(DEGREE_3), KinematicsSettings())
+    assert result.mobility is not None
+    assert (result.dof_finite, result.dof_infinitesimal, result.mobility.conclusive) == (0, 1, False)
+    result = analyse(flat_vertex(DEGREE_4), KinematicsSettings())
+    assert result.mobility is not None and result.mobility.conclusive
