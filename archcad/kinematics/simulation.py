@@ -48,6 +48,8 @@ NEWTON_ITERATIONS = 8
 DIRECT_LIMIT = 15000
 """Above this many coordinates minimum-norm solves are iterative (LSMR)."""
 LSMR_ITERATIONS = 2000
+REFINE_ITERATIONS = 60
+"""Most conjugate-gradient refinements of one exact minimum-norm solve (``exact=True``)."""
 
 
 class Detector(Protocol):
@@ -72,10 +74,13 @@ class MinimumNormSolver:
     number (tens for a mechanism away from singular configurations).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, direct_limit: int = DIRECT_LIMIT, exact: bool = False) -> None:
+        """``direct_limit``: most columns factorised directly; ``exact``: refine each solve (below)."""
         self._factor: SuperLU | None = None
         self._matrix: sp.csr_matrix | None = None
         self.factorisations = 0
+        self.direct_limit = int(direct_limit)
+        self.exact = bool(exact)
 
     @property
     def ready(self) -> bool:
@@ -84,7 +89,7 @@ class MinimumNormSolver:
     def factorise(self, matrix: sp.spmatrix) -> None:
         self._matrix = sp.csr_matrix(matrix)
         self.factorisations += 1
-        if matrix.shape[1] > DIRECT_LIMIT:
+        if matrix.shape[1] > self.direct_limit:
             self._factor = None
             return
         gram = (matrix.T @ matrix).tocsc()
@@ -102,9 +107,51 @@ class MinimumNormSolver:
         dx: np.ndarray
         if self._factor is None:
             dx = lsmr(self._matrix, rhs, atol=1e-12, btol=1e-12, maxiter=LSMR_ITERATIONS)[0]
+        elif self.exact:
+            dx = self._refined(np.asarray(rhs))
         else:
             dx = self._factor.solve(np.asarray(self._matrix.T @ rhs))
         return dx
+
+    def _refined(self, rhs: np.ndarray) -> np.ndarray:
+        """Minimum-norm least squares M dx = rhs: conjugate gradients on M^T M dx = M^T rhs,
+        preconditioned with the shifted factor.
+
+        The shift mu damps every direction of M with sigma^2 below about mu (sigma below
+        1.7e-5 for J_v): the plain solve shrinks its component by sigma^2 / (sigma^2 + mu),
+        and Newton with it converges only linearly (a ratio of 0.5 at sigma^2 = mu). The
+        preconditioned operator has eigenvalues sigma^2 / (sigma^2 + mu): all near 1 but
+        those few, so conjugate gradients removes the damping in about as many iterations
+        as there are such directions. The iterates stay in the row space (minimum norm).
+        Each iterate lowers ||M dx - rhs|| in exact arithmetic; once rounding dominates
+        (the preconditioner amplifies it along the null space by 1 / mu) it no longer
+        does, and the iteration stops with the best iterate.
+        """
+        assert self._factor is not None and self._matrix is not None
+        matrix, factor = self._matrix, self._factor
+        normal_rhs = np.asarray(matrix.T @ rhs)
+        x = factor.solve(normal_rhs)
+        misfit = float(np.linalg.norm(matrix @ x - rhs))
+        residual = normal_rhs - matrix.T @ (matrix @ x)
+        z = factor.solve(residual)
+        rz = float(residual @ z)
+        direction = z
+        for _ in range(REFINE_ITERATIONS):
+            product = matrix.T @ (matrix @ direction)
+            curvature = float(direction @ product)
+            if not (rz > 0 and curvature > 0):
+                break
+            alpha = rz / curvature
+            candidate = x + alpha * direction
+            candidate_misfit = float(np.linalg.norm(matrix @ candidate - rhs))
+            if not candidate_misfit < misfit:  # rounding dominates: keep the best iterate
+                break
+            x, misfit = candidate, candidate_misfit
+            residual = residual - alpha * product
+            z = factor.solve(residual)
+            next_rz = float(residual @ z)
+            direction, rz = z + (next_rz / rz) * direction, next_rz
+        return np.asarray(x)
 
 
 @dataclass(frozen=True)
@@ -221,6 +268,8 @@ def follow(
     detector: Detector | Sequence[Detector] | None = None,
     base_vertices: np.ndarray | None = None,
     tangent: np.ndarray | None = None,
+    direct_limit: int = DIRECT_LIMIT,
+    exact: bool = False,
 ) -> Trajectory:
     """Drive the coordinate ``hinges`` along ``direction`` from normalised ``start`` (n, 3).
 
@@ -229,7 +278,8 @@ def follow(
     collision checks (the first that finds a pair stops the path); ``base_vertices``
     the structure vertices (mm) unused vertices are copied from. ``tangent`` (n, 3), a
     flex whose driven-angle rates are ``direction``, is the first step's predictor
-    (default: the minimum-norm flex with those rates).
+    (default: the minimum-norm flex with those rates). ``direct_limit`` and ``exact`` are
+    the :class:`MinimumNormSolver`'s.
     """
     detectors: tuple[Detector, ...] = (
         () if detector is None else tuple(detector) if isinstance(detector, Sequence) else (detector,)
@@ -241,7 +291,7 @@ def follow(
     direction = direction / norm if norm > 0 else direction
     first = None if tangent is None else np.asarray(tangent, dtype=float).reshape(-1, 3) / (norm if norm > 0 else 1.0)
     system = _DrivenSystem(linkage, hinges)
-    solver = MinimumNormSolver()
+    solver = MinimumNormSolver(direct_limit=direct_limit, exact=exact)
     history = _History(linkage, np.asarray(start, dtype=float).reshape(-1, 3))
     origin = history.phi[hinges].copy()
     h, refined, fresh = float(step), 0, False
