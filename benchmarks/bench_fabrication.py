@@ -14,6 +14,14 @@ built once per size, then each case (MultiJet STEP, MultiJet STEP+STL+3MF, SLA S
 STL with the fuse chosen by size) runs in a fresh process on it; the baseline is
 MultiJet's STEP through OCCT's writer (``--occt-up-to`` cells, default 512: beyond it
 OCCT's writer needs several GB).
+
+``--layout SPEC ...`` times the thickening of each spec's structure (its printed
+configuration and fold range from the spec's own stages): ``lay_out`` (plates, strips and
+the trims at shared vertices) and ``checked_layout`` (the same plus the overlap check of
+all solids), three runs each (the best is printed), with the number of strip and plate
+trims and the overlapping pairs left (0 unless the build is refused). ``--set KEY=YAML``
+replaces a spec key (dotted, e.g. ``mapping={plugin: harmonic}``) and ``--drop KEY``
+removes one, for every spec given.
 """
 
 from __future__ import annotations
@@ -185,11 +193,91 @@ def run_spheres(sizes: list[int], occt_up_to: int) -> None:
                 )
 
 
+def _edited_spec(path: Path, sets: list[str], drops: list[str]) -> str:
+    """The spec's text with ``--set`` keys replaced and ``--drop`` keys removed."""
+    import yaml
+
+    data = yaml.safe_load(path.read_text())
+    for item in sets:
+        key, _, value = item.partition("=")
+        *parents, last = key.split(".")
+        node = data
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[last] = yaml.safe_load(value)
+    for key in drops:
+        *parents, last = key.split(".")
+        node = data
+        for part in parents:
+            node = node[part]
+        node.pop(last)
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def run_layouts(specs: list[str], sets: list[str], drops: list[str], repeats: int = 3) -> None:
+    import time
+    import warnings
+
+    from archcad_print.overlap import overlapping_pairs
+    from archcad_print.solids import checked_layout, lay_out
+
+    from archcad.errors import FabricationError
+    from archcad.kinds import FabricationJob
+    from archcad.pipeline import Pipeline
+
+    print("Thickening of each spec's structure (best of 3 runs, seconds; the machine's current load)")
+    print(f"{'spec':>36} {'walls':>6} {'hinges':>6} {'lay_out':>8} {'checked':>8} {'strip':>6} {'plate':>6} "
+          f"{'overlaps':>8}")  # fmt: skip
+    for spec in specs:
+        pipeline = Pipeline.from_text(_edited_spec(Path(spec), sets, drops))
+        section = pipeline.spec.fabrication
+        if section is None:
+            raise SystemExit(f"{spec}: the spec has no fabrication section")
+        kinematics = pipeline.kinematics
+        job = FabricationJob(
+            pipeline.structure, ("step",), pipeline.name, None if kinematics is None else kinematics.hinge_angle_range
+        )
+        laid, checked, refused = [], [], ""
+        for _ in range(repeats):
+            start = time.perf_counter()
+            layout = lay_out(job, section.params)
+            laid.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    checked_layout(job, section.params)
+            except FabricationError as error:
+                refused = str(error)
+            checked.append(time.perf_counter() - start)
+        trims = layout.solids.trims
+        reasons = [getattr(trim, "reason", "strip") for trim in trims]
+        pairs = overlapping_pairs([("plate", layout.solids.plates), ("hinge", layout.solids.hinges)])
+        print(
+            f"{Path(spec).stem:>36} {job.structure.n_walls:>6} {job.structure.n_hinges:>6} {min(laid):>8.2f} "
+            f"{min(checked):>8.2f} {reasons.count('strip'):>6} {reasons.count('plate'):>6} {len(pairs):>8}"
+        )
+        if refused:
+            print(f"{'':>36} refused: {refused[:300]}")
+        for name_a, name_b, shared in pairs[:5]:
+            print(f"{'':>36} {name_a} and {name_b}: {shared:.3g} mm³")
+        if trims:
+            cut = [trim.trimmed_mm for trim in trims]
+            print(f"{'':>36} cuts {min(cut):.3g}-{max(cut):.3g} mm, shortest strip left "
+                  f"{min(trim.length_mm for trim in trims):.3g} mm")  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", help="cells of mapped spheres to measure, e.g. 216,512,1000")
     parser.add_argument("--occt-up-to", type=int, default=512, help="largest size also written by OCCT")
+    parser.add_argument("--layout", nargs="+", metavar="SPEC", help="time the thickening of these specs")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=YAML", help="replace a spec key")
+    parser.add_argument("--drop", action="append", default=[], metavar="KEY", help="remove a spec key")
     args = parser.parse_args()
+    if args.layout:
+        run_layouts(args.layout, args.set, args.drop)
+        return
     if args.sizes:
         run_spheres([int(x) for x in args.sizes.split(",")], args.occt_up_to)
         return

@@ -108,7 +108,8 @@ def lay_out(
 def checked_layout(job: FabricationJob, params: PrintParams) -> PrintLayout:
     """:func:`lay_out`, then make sure no two solids overlap (they may only touch).
 
-    Warns once, naming the hinges, vertices and trims, when strips were trimmed.
+    Warns once, naming the hinges, vertices and trims, when strips were trimmed (to clear
+    another strip, or a plate of another hinge).
     """
     from archcad_print.overlap import check_touching_only
 
@@ -122,9 +123,11 @@ def checked_layout(job: FabricationJob, params: PrintParams) -> PrintLayout:
             if len(trims) > TRIMS_LISTED
             else ""
         )
+        ends = len({(trim.hinge, trim.vertex) for trim in trims})
+        plates = sum(trim.reason == "plate" for trim in trims)
         warnings.warn(
-            f"{len(trims)} hinge strip ends overlapped a neighbouring strip at a shared vertex and were trimmed: "
-            f"{listed}{more}",
+            f"{ends} hinge strip ends overlapped a neighbouring strip or another hinge's plate at a shared vertex "
+            f"and were trimmed ({len(trims) - plates} for a strip, {plates} for a plate): {listed}{more}",
             stacklevel=2,
         )
     return layout
@@ -168,7 +171,7 @@ def fold_report(layout: PrintLayout, params: PrintParams) -> dict[str, Any]:
         "guaranteed_fold_range_deg": (
             [round(float(deg(narrowest)), 4), round(float(360 - deg(narrowest)), 4)] if has_hinges else None
         ),
-        # Strip ends shortened to clear a neighbouring strip at a shared vertex:
+        # Strip ends shortened to clear a neighbouring strip or another hinge's plate at a shared vertex:
         "hinge_trims": [trim.as_dict() for trim in layout.solids.trims],
     }
 

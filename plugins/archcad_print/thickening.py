@@ -12,17 +12,19 @@ The strip spans the overlap of the two plates' end faces along the edge, shorten
 by ``end_gap`` at both ends: at a plate corner two hinge strips then keep a gap
 instead of touching along a line. Strips touch their plates face to face only.
 
-Where two strips meeting at a structure vertex still interpenetrate (a sharp fold
-sends the outer mitre far from the edge, into a neighbouring strip), both are
-trimmed at that vertex back to the plane through it that bisects their edges, plus
-``end_gap``: each :class:`HingeTrim` says what changed. A trim that would leave a
-strip shorter than its thickness, or strips overlapping away from a shared vertex,
-is an error.
+Where a strip still interpenetrates a neighbour at a structure vertex its edge
+shares (a sharp fold sends the outer mitre far from the edge, into a neighbouring
+strip or into the plate of another hinge there), the strip is cut back at that
+vertex, normal to its edge, by the least length that clears the neighbour, plus
+``end_gap``: each :class:`HingeTrim` says what changed and why (``reason``
+``"strip"`` or ``"plate"``). A trim that would leave a strip shorter than its
+thickness, or strips overlapping away from a shared vertex, is an error.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -64,30 +66,39 @@ class Thickened:
     extents: np.ndarray
     """(n_h, 2) float: where each strip starts and ends along its edge (mm from its first vertex)."""
     trims: tuple[HingeTrim, ...] = ()
-    """Strips shortened at a vertex to clear their neighbours."""
+    """Strips shortened at a vertex to clear their neighbours (strips, or other hinges' plates)."""
 
 
 @dataclass(frozen=True)
 class HingeTrim:
-    """One hinge strip shortened at one end to clear the strips it overlapped there."""
+    """One hinge strip shortened at one end to clear what it overlapped there.
+
+    ``reason`` says what that was: ``"strip"``, the strips of the hinges ``others``, or
+    ``"plate"``, the plates ``others`` (plate w thickens wall w; none of them is one of
+    the hinge's own two). A strip end cut for both reasons has one record of each, with
+    the same ``trimmed_mm``: the end is cut by the larger of the two least cuts.
+    """
 
     hinge: int
     vertex: int
     """The structure vertex (index into ``vertices``) at the trimmed end."""
     others: tuple[int, ...]
-    """The hinges whose strips it overlapped at that vertex."""
+    """The hinges (reason "strip") or plates (reason "plate") it overlapped at that vertex."""
     depth_mm: float
     """How deep it penetrated them before (the largest separating-axis overlap)."""
     trimmed_mm: float
-    """How much shorter the strip is."""
+    """How much shorter the strip is at this end."""
     length_mm: float
     """The strip's length left."""
+    reason: Literal["strip", "plate"] = "strip"
+    """What the strip overlapped: another hinge's strip, or a plate that is not one of its own."""
 
     def describe(self) -> str:
         """One sentence: what changed and why."""
         others = ", ".join(str(h) for h in self.others)
+        what = "overlapped hinge" if self.reason == "strip" else "entered plate"
         return (
-            f"hinge {self.hinge} overlapped hinge {others} by {self.depth_mm:.3g} mm at vertex {self.vertex}: "
+            f"hinge {self.hinge} {what} {others} by {self.depth_mm:.3g} mm at vertex {self.vertex}: "
             f"its strip is trimmed there by {self.trimmed_mm:.3g} mm to {self.length_mm:.3g} mm"
         )
 
@@ -96,7 +107,8 @@ class HingeTrim:
         return {
             "hinge": self.hinge,
             "vertex": self.vertex,
-            "overlapped_hinges": list(self.others),
+            "reason": self.reason,
+            "overlapped_hinges" if self.reason == "strip" else "overlapped_plates": list(self.others),
             "depth_mm": round(self.depth_mm, 6),
             "trimmed_mm": round(self.trimmed_mm, 6),
             "length_mm": round(self.length_mm, 6),
@@ -178,7 +190,7 @@ def thicken(
     )
     hinges, extents, trims = _hinge_strips(
         structure, normals, inner.reshape(-1, 3), corners, insets, fold_angles, fold_sides,
-        hinge_thickness, end_gap, reach, extents,
+        hinge_thickness, end_gap, reach, extents, plates,
     )  # fmt: skip
     extents.setflags(write=False)
     return Thickened(plates, hinges, insets, extents, trims)
@@ -235,6 +247,7 @@ def _hinge_strips(
     end_gap: float,
     reach: float,
     extents: np.ndarray | None,
+    plates: Prisms,
 ) -> tuple[Prisms, np.ndarray, tuple[HingeTrim, ...]]:
     n_h = structure.n_hinges
     if n_h == 0:
@@ -287,7 +300,9 @@ def _hinge_strips(
             "plate_thickness or hinge_width"
         )
     extents = np.column_stack([s0, s1])
-    extents, trims = _resolve_vertex_conflicts(structure, start, axis, section, extents, end_gap, hinge_thickness)
+    extents, trims = _resolve_vertex_conflicts(
+        structure, start, axis, section, extents, end_gap, hinge_thickness, plates
+    )
     return _strips(start, axis, section, extents), extents, trims
 
 
@@ -314,8 +329,142 @@ def _resolve_vertex_conflicts(
     extents: np.ndarray,
     end_gap: float,
     min_length: float,
+    plates: Prisms,
 ) -> tuple[np.ndarray, tuple[HingeTrim, ...]]:
-    """Trim strips that overlap at a shared vertex until they clear each other.
+    """Trim strips that overlap a neighbour at a shared vertex until they clear it.
+
+    First the strips that enter a plate of another hinge at a vertex of their edge: only
+    the strip can give way, so it is cut back there by the least length that clears the
+    plate, plus ``end_gap``. Then the strips that still overlap each other (see
+    :func:`_clear_strips`). Both only shorten strips, so what one resolved stays resolved;
+    the whole set is checked again after. Raises FabricationError when a cut would leave a
+    strip shorter than ``min_length`` (its thickness), or strips overlap without sharing
+    a vertex.
+    """
+    untrimmed = extents
+    strips = _strips(start, axis, section, extents)
+    plate_pieces = convex_pieces(plates)
+    hinge, wall, vertex, at_start, depth = _plate_conflicts(structure, strips, plates, plate_pieces, start, axis)
+    kept = (plate_pieces[0][wall], plate_pieces[1][wall])
+    need = _least_cuts(start, axis, section, extents, hinge, at_start, kept, min_length)
+    impossible = ~np.isfinite(need)
+    if impossible.any():
+        raise FabricationError(
+            _plate_refusal(structure, axis, plates, hinge, wall, vertex, depth, impossible, min_length)
+        )
+    base = _apply_cuts(extents, hinge, at_start, need + end_gap)
+    short = _too_short(extents, base, min_length)
+    if short.any():
+        h = int(np.flatnonzero(short)[0])
+        at = sorted({int(x) for x in vertex[hinge == h]})
+        raise FabricationError(
+            f"hinge {h} must be cut at both ends (vertices {at}) to clear the plates of other hinges it enters "
+            f"there, which leaves {max(float(base[h, 1] - base[h, 0]), 0.0):.3g} mm of it, less than its "
+            f"thickness {min_length:g} mm ({int(short.sum())} such hinges): no printable resolution; use a "
+            "thinner fabrication.params.hinge_thickness or print another configuration"
+        )
+    trimmed, strip_cuts = _clear_strips(structure, start, axis, section, base, end_gap, min_length)
+    final = _strip_pieces(start[hinge], axis[hinge], section[hinge], trimmed[hinge])
+    still = penetration_depths(final, kept, np.arange(hinge.size), np.arange(hinge.size)) > DEPTH_TOLERANCE
+    if still.any():
+        k = int(np.flatnonzero(still)[0])
+        raise FabricationError(
+            f"hinge {int(hinge[k])} still enters plate {int(wall[k])} after trimming at vertex {int(vertex[k])} "
+            f"({int(still.sum())} such strips): no printable resolution by trimming"
+        )
+    trims = _trims(*strip_cuts, untrimmed, trimmed, "strip") + _trims(
+        hinge, wall, vertex, depth, at_start, untrimmed, trimmed, "plate"
+    )
+    return trimmed, tuple(sorted(trims, key=lambda t: (t.hinge, t.vertex, t.reason)))
+
+
+def _plate_conflicts(
+    structure: Structure,
+    strips: Prisms,
+    plates: Prisms,
+    plate_pieces: tuple[np.ndarray, np.ndarray],
+    start: np.ndarray,
+    axis: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Strips that enter a plate of another hinge at a vertex of their edge.
+
+    Returns (m,) arrays: the hinge, the wall (its plate), the shared vertex, whether that
+    vertex starts the hinge's edge, and the separating-axis depth. Candidates come from
+    one broad phase of strips and plates together; a plate counts when its wall is not
+    one of the hinge's own two and has a vertex of the hinge's edge. (Strips entering a
+    plate away from their edge's vertices are left to the overlap check, which names them.)
+    """
+    from scipy.sparse import csr_matrix
+
+    n_h = len(strips)
+    pairs = candidate_pairs(np.concatenate([strips.bounds(), plates.bounds()]))
+    pairs = pairs[(pairs[:, 0] < n_h) & (pairs[:, 1] >= n_h)]
+    hinge, wall = pairs[:, 0], pairs[:, 1] - n_h
+    incidence = csr_matrix(
+        (
+            np.ones(structure.wall_vertices.size, dtype=bool),
+            (np.repeat(np.arange(structure.n_walls), structure.wall_sizes), structure.wall_vertices),
+        ),
+        shape=(structure.n_walls, structure.n_vertices),
+    )
+    u, v = structure.hinge_vertices[hinge, 0], structure.hinge_vertices[hinge, 1]
+    has_u = np.asarray(incidence[wall, u]).ravel().astype(bool)
+    has_v = np.asarray(incidence[wall, v]).ravel().astype(bool)
+    own = (structure.hinge_walls[hinge, 0] == wall) | (structure.hinge_walls[hinge, 1] == wall)
+    near = ~own & (has_u | has_v)
+    hinge, wall, u, v, has_u, has_v = hinge[near], wall[near], u[near], v[near], has_u[near], has_v[near]
+    depth = penetration_depths(convex_pieces(strips), plate_pieces, hinge, wall)
+    hit = depth > DEPTH_TOLERANCE
+    hinge, wall, u, v, has_u, has_v, depth = (x[hit] for x in (hinge, wall, u, v, has_u, has_v, depth))
+    # A plate at both ends of the edge (rare): the end nearer its centre.
+    along = np.einsum("mj,mj->m", plates.base[wall].mean(axis=1) - start[hinge], axis[hinge])
+    length = np.linalg.norm(structure.vertices[v] - structure.vertices[u], axis=1)
+    at_start = np.where(has_u & has_v, along < 0.5 * length, has_u)
+    return hinge, wall, np.where(at_start, u, v), at_start, depth
+
+
+def _plate_refusal(
+    structure: Structure,
+    axis: np.ndarray,
+    plates: Prisms,
+    hinge: np.ndarray,
+    wall: np.ndarray,
+    vertex: np.ndarray,
+    depth: np.ndarray,
+    impossible: np.ndarray,
+    min_length: float,
+) -> str:
+    """Why the first strip of ``impossible`` cannot clear the plate it enters: the hinge, plate, vertex and angle."""
+    k = int(np.flatnonzero(impossible)[0])
+    h, w, at = int(hinge[k]), int(wall[k]), int(vertex[k])
+    owners = np.flatnonzero((structure.hinge_walls == w).any(axis=1) & (structure.hinge_vertices == at).any(axis=1))
+    if owners.size:
+        o = int(owners[0])
+        angle = np.degrees(np.arccos(np.clip(abs(float(np.dot(axis[h], axis[o]))), 0.0, 1.0)))
+        whose = f"a plate of hinge {o}, whose edge meets its edge there at {angle:.1f}°"
+    else:
+        normal = np.cross(plates.base[w, 1] - plates.base[w, 0], plates.base[w, 2] - plates.base[w, 0])
+        normal /= np.linalg.norm(normal)
+        angle = np.degrees(np.arcsin(np.clip(abs(float(np.dot(axis[h], normal))), 0.0, 1.0)))
+        whose = f"its edge leaves that plate's wall at {angle:.1f}°"
+    return (
+        f"hinge {h} enters plate {w} by {depth[k]:.3g} mm at vertex {at} ({whose}): cutting its strip back at "
+        f"vertex {at} until it clears the plate would leave less than its thickness {min_length:g} mm of it "
+        f"({np.unique(hinge[impossible]).size} such strips): no printable resolution; use a thinner "
+        "fabrication.params.hinge_thickness or print another configuration"
+    )
+
+
+def _clear_strips(
+    structure: Structure,
+    start: np.ndarray,
+    axis: np.ndarray,
+    section: np.ndarray,
+    extents: np.ndarray,
+    end_gap: float,
+    min_length: float,
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Trim strips that overlap each other at a shared vertex until they clear each other.
 
     For each overlapping pair, either strip could be cut back (normal to its edge) at
     the shared vertex until it clears the other, untrimmed, strip: the least such cut
@@ -323,13 +472,15 @@ def _resolve_vertex_conflicts(
     the shorter one is made, plus ``end_gap``; where that leaves a strip (cut at both
     ends) shorter than ``min_length``, its pairs cut the other strip instead when that
     one can take it. Cutting only shortens strips, so pairs resolved separately stay
-    resolved together. Raises FabricationError when strips
-    overlap without sharing a vertex, or when neither cut leaves a strip at least
-    ``min_length`` (its thickness) long.
+    resolved together. Returns the trimmed extents and the cuts made (cut strip, the
+    strip it cleared, vertex, depth, whether at the start of its edge). Raises
+    FabricationError when strips overlap without sharing a vertex, or when neither cut
+    leaves a strip at least ``min_length`` (its thickness) long.
     """
     pairs, depth = _overlapping_strips(_strips(start, axis, section, extents))
+    none = np.zeros(0, dtype=np.int64)
     if not len(pairs):
-        return extents, ()
+        return extents, (none, none, none, np.zeros(0), np.zeros(0, dtype=bool))
     ends = structure.hinge_vertices
     a, b = pairs[:, 0], pairs[:, 1]
     vertex = np.full(len(pairs), -1, dtype=np.int64)
@@ -349,7 +500,8 @@ def _resolve_vertex_conflicts(
     cut = np.concatenate([a, b])
     keep = np.concatenate([b, a])
     at_start = ends[cut, 0] == np.concatenate([vertex, vertex])
-    need = _least_cuts(start, axis, section, extents, cut, keep, at_start, min_length)
+    kept = _strip_pieces(start[keep], axis[keep], section[keep], extents[keep])
+    need = _least_cuts(start, axis, section, extents, cut, at_start, kept, min_length)
     n = len(pairs)
     chosen = np.where(need[:n] <= need[n:], np.arange(n), np.arange(n, 2 * n))
     possible = np.isfinite(need[chosen])
@@ -387,7 +539,7 @@ def _resolve_vertex_conflicts(
             f"hinges {left[0].tolist()} still overlap after trimming at their shared vertex "
             f"({len(left)} pairs): no printable resolution by trimming"
         )
-    return trimmed, _trims(cut, keep, vertex[chosen % n], depth[chosen % n], at_start, extents, trimmed)
+    return trimmed, (cut, keep, vertex[chosen % n], depth[chosen % n], at_start)
 
 
 def _too_short(before: np.ndarray, after: np.ndarray, min_length: float) -> np.ndarray:
@@ -409,17 +561,19 @@ def _least_cuts(
     section: np.ndarray,
     extents: np.ndarray,
     cut: np.ndarray,
-    keep: np.ndarray,
     at_start: np.ndarray,
+    kept: tuple[np.ndarray, np.ndarray],
     min_length: float,
     steps: int = 40,
 ) -> np.ndarray:
-    """(m,) float: least shortening (mm) of strip ``cut[m]`` at its start or end that clears strip ``keep[m]``.
+    """(m,) float: least shortening (mm) of strip ``cut[m]`` at its start or end that clears the solid ``kept[m]``.
+
+    ``kept`` holds convex pieces (as :func:`archcad_print.overlap.convex_pieces` gives
+    them) aligned with ``cut``: the other strip of a pair, or a plate.
 
     Bisection on the separating-axis depth, which can only fall as the strip shortens;
     inf where even a strip of ``min_length`` still overlaps.
     """
-    kept = _strip_pieces(start[keep], axis[keep], section[keep], extents[keep])
     index = np.arange(cut.size)
 
     def clear(amount: np.ndarray) -> np.ndarray:
@@ -456,9 +610,12 @@ def _trims(
     at_start: np.ndarray,
     before: np.ndarray,
     after: np.ndarray,
-) -> tuple[HingeTrim, ...]:
-    """One :class:`HingeTrim` per (hinge, vertex) strip end that was cut."""
-    out = []
+    reason: Literal["strip", "plate"],
+) -> list[HingeTrim]:
+    """One :class:`HingeTrim` per (hinge, vertex) strip end cut for ``reason`` (``keep``: what it cleared)."""
+    out: list[HingeTrim] = []
+    if not cut.size:
+        return out
     order = np.lexsort((keep, vertex, cut))
     keys = np.column_stack([cut[order], vertex[order]])
     splits = np.flatnonzero(np.any(np.diff(keys, axis=0) != 0, axis=1)) + 1
@@ -473,6 +630,7 @@ def _trims(
                 depth_mm=float(depth[group].max()),
                 trimmed_mm=float(abs(after[h, end] - before[h, end])),
                 length_mm=float(after[h, 1] - after[h, 0]),
+                reason=reason,
             )
         )
-    return tuple(out)
+    return out

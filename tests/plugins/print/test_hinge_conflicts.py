@@ -1,15 +1,18 @@
-"""Hinge strips that meet at a vertex and overlap there: trimmed clear, reported, or refused."""
+"""Hinge strips that meet at a vertex and overlap there (another strip, or another hinge's plate):
+trimmed clear, reported, or refused."""
 
 from __future__ import annotations
 
+import json
 import math
+import re
 import warnings
 
 import numpy as np
 import pytest
 from archcad_print.meshes import prism_manifolds, union
 from archcad_print.multijet import MultiJet
-from archcad_print.overlap import overlapping_pairs
+from archcad_print.overlap import DEPTH_TOLERANCE, convex_pieces, overlapping_pairs, penetration_depths
 from archcad_print.params import MultiJetParams, SLAParams
 from archcad_print.prisms import Prisms
 from archcad_print.sla import SLA
@@ -26,20 +29,22 @@ LENGTH, WIDTH = 6.0, 4.0
 PARAMS = {"plate_thickness": 0.8, "hinge_thickness": 0.6, "hinge_width": 0.4}
 
 
-def two_hinges_at_a_vertex(gamma: float, phi: float = 40.0) -> Structure:
-    """Two hinges on edges from the origin at ``gamma`` degrees in the xy plane, each folded to ``phi`` degrees.
+def two_hinges_at_a_vertex(gamma: float, phi: float = 40.0, phi_other: float | None = None) -> Structure:
+    """Two hinges on edges from the origin at ``gamma`` degrees in the xy plane, folded to ``phi`` degrees
+    (the second to ``phi_other``, if given).
 
     Each hinge joins two LENGTH x WIDTH walls that open away from the other hinge, so
     the walls never meet and the folds' outer sides (where a sharp fold's mitred strip
     sticks out most) face each other across the angle ``gamma``.
     """
-    g, half = math.radians(gamma), math.radians(phi) / 2
+    g = math.radians(gamma)
     z = np.array([0.0, 0.0, 1.0])
     edges = [np.array([1.0, 0.0, 0.0]), np.array([math.cos(g), math.sin(g), 0.0])]
     away = [np.array([0.0, -1.0, 0.0]), np.array([-math.sin(g), math.cos(g), 0.0])]
     vertices = [np.zeros(3), LENGTH * edges[0], LENGTH * edges[1]]
     walls = []
-    for i in range(2):
+    for i, fold in enumerate((phi, phi if phi_other is None else phi_other)):
+        half = math.radians(fold) / 2
         corners = []
         for sign in (1, -1):
             w = math.cos(half) * away[i] + sign * math.sin(half) * z
@@ -79,6 +84,32 @@ def _overlap(prisms: Prisms) -> float:
     return float(sum(s.volume() for s in solids) - union(solids).volume())
 
 
+def _strip_overlap(solids) -> float:
+    """Volume (mm³) the strips share with each other or with any plate, exactly (manifold3d).
+
+    The toy's plates, not inset at the shared vertex, may meet each other there: the
+    strips are measured against the union of the plates, whatever the plates share.
+    """
+    plates = union(prism_manifolds(solids.plates))
+    everything = union(prism_manifolds(solids.plates) + prism_manifolds(solids.hinges))
+    return float(plates.volume() + solids.hinges.volumes().sum() - everything.volume())
+
+
+def _conflicts(structure, solids) -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
+    """(hinge, hinge) and (hinge, wall) pairs whose strip penetrates the other strip, or a plate
+    that is not one of its own two, by the separating-axis depth."""
+    strips, plates = convex_pieces(solids.hinges), convex_pieces(solids.plates)
+    n_h, n_w = structure.n_hinges, structure.n_walls
+    a, b = np.triu_indices(n_h, 1)
+    deep = penetration_depths(strips, strips, a, b) > DEPTH_TOLERANCE
+    h, w = (x.ravel() for x in np.meshgrid(np.arange(n_h), np.arange(n_w), indexing="ij"))
+    foreign = ~(structure.hinge_walls[h] == w[:, None]).any(axis=1)
+    h, w = h[foreign], w[foreign]
+    enters = penetration_depths(strips, plates, h, w) > DEPTH_TOLERANCE
+    strip_pairs = list(zip(a[deep].tolist(), b[deep].tolist(), strict=True))
+    return strip_pairs, list(zip(h[enters].tolist(), w[enters].tolist(), strict=True))
+
+
 def test_the_sharp_pair_overlaps_untrimmed_and_is_trimmed_clear():
     structure = two_hinges_at_a_vertex(30)
     before = _layout(structure, extents=_untrimmed(structure)).solids
@@ -111,30 +142,70 @@ def test_the_trim_is_the_least_that_clears_plus_the_end_gap():
         assert (_overlap(strips) > 1e-9) == overlaps
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(gamma=st.floats(25, 150), phi=st.floats(30, 120))
-@example(gamma=25.0, phi=116.0)  # a strip that enters the other hinge's plate
-def test_resolved_strips_never_overlap_and_stay_printable(gamma, phi):
-    structure = two_hinges_at_a_vertex(gamma, phi)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(gamma=st.floats(25, 150), phi=st.floats(30, 120), phi_other=st.one_of(st.none(), st.floats(30, 300)))
+@example(gamma=25.0, phi=116.0, phi_other=None)  # a strip that enters the other hinge's plate, found by hypothesis
+@example(gamma=45.0, phi=45.0, phi_other=180.0)  # a sharp fold's strip deep in a flat hinge's plates
+def test_resolved_strips_never_overlap_and_stay_printable(gamma, phi, phi_other):
+    structure = two_hinges_at_a_vertex(gamma, phi, phi_other)
     try:
         solids = _layout(structure).solids
     except FabricationError as error:
-        assert "no printable resolution" in str(error)
+        # The one refusal: a strip that no cut of at least its thickness clears.
+        assert re.search(r"less than its thickness 0\.6 mm.*no printable resolution", str(error)), error
         return
-    # No strip overlaps another strip (the toy's plates, not inset at the vertex, may meet there).
-    pairs = overlapping_pairs([("plate", solids.plates), ("hinge", solids.hinges)])
-    assert not [pair for pair in pairs if pair[0].startswith("hinge") and pair[1].startswith("hinge")]
-    if [pair for pair in pairs if "hinge" in pair[0] + pair[1]]:
-        # A strip that enters the other hinge's plate at the vertex (a sliver of about 1e-7 mm³
-        # at some angles, e.g. 25° apart folded to 116°) is not trimmed: the build refuses it,
-        # naming the pair, rather than writing overlapping solids.
-        with pytest.raises(FabricationError, match=r"solids overlap .*hinge"):
-            checked_layout(FabricationJob(structure, ("step",)), MultiJetParams(**PARAMS))
-        return
+    # No strip overlaps another strip or any plate (the toy's plates, not inset at the vertex, may meet there).
+    assert _conflicts(structure, solids) == ([], [])
+    assert _strip_overlap(solids) < 1e-9
     lengths = np.linalg.norm(solids.hinges.sweep, axis=1)
     assert (lengths >= PARAMS["hinge_thickness"]).all()
-    untrimmed = _layout(structure, extents=_untrimmed(structure)).solids.hinges
-    assert bool(solids.trims) == (_overlap(untrimmed) > 1e-9)  # trimmed exactly when they overlapped
+    untrimmed = _layout(structure, extents=_untrimmed(structure)).solids
+    strip_pairs, plate_pairs = _conflicts(structure, untrimmed)
+    assert bool(solids.trims) == bool(strip_pairs or plate_pairs)  # trimmed exactly when they overlapped
+    # Each plate trim names the plates its strip entered, none of them its own.
+    assert {(t.hinge, w) for t in solids.trims if t.reason == "plate" for w in t.others} == set(plate_pairs)
+    if not overlapping_pairs([("plate", solids.plates)]):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the trims' warning
+            checked_layout(FabricationJob(structure, ("step",)), MultiJetParams(**PARAMS))  # the build goes on
+
+
+def test_a_strip_entering_another_hinges_plate_is_trimmed_clear_there():
+    # Found by hypothesis: 25° apart, folded to 116°, each strip enters the other hinge's
+    # two plates at the vertex by a sliver (about 2e-7 mm³ each).
+    structure = two_hinges_at_a_vertex(25, 116)
+    before = _layout(structure, extents=_untrimmed(structure)).solids
+    entered = [(a, b) for a, b, _ in overlapping_pairs([("plate", before.plates), ("hinge", before.hinges)])]
+    assert {("plate 2", "hinge 0"), ("plate 0", "hinge 1")} <= set(entered)
+    assert _strip_overlap(before) > 1e-7
+    solids = _layout(structure).solids
+    plate_trims = {t.hinge: t for t in solids.trims if t.reason == "plate"}
+    assert {h: t.others for h, t in plate_trims.items()} == {0: (2, 3), 1: (0, 1)}
+    assert all(t.vertex == 0 and t.depth_mm > DEPTH_TOLERANCE for t in plate_trims.values())
+    # Exact volumes: the strips share nothing with each other or with any plate.
+    assert _strip_overlap(solids) < 1e-12
+    assert _conflicts(structure, solids) == ([], [])
+    # Hinge 1 is cut for the plates alone: by the least cut that clears them plus the end gap.
+    assert not [t for t in solids.trims if t.hinge == 1 and t.reason == "strip"]
+    trim = plate_trims[1]
+    assert solids.extents[1, 0] == pytest.approx(0.05 + trim.trimmed_mm)
+    assert np.linalg.norm(solids.hinges.sweep[1]) == pytest.approx(trim.length_mm)
+    for shortfall, enters in ((0.05 - 1e-4, False), (0.05 + 0.02, True)):
+        extents = solids.extents.copy()
+        extents[1, 0] -= shortfall
+        _, plate_pairs = _conflicts(structure, _layout(structure, extents=extents).solids)
+        assert bool([w for h, w in plate_pairs if h == 1]) == enters
+    described = trim.describe()
+    assert described.startswith("hinge 1 entered plate 0, 1 by ") and "at vertex 0: its strip is trimmed" in described
+    assert trim.as_dict()["reason"] == "plate" and trim.as_dict()["overlapped_plates"] == [0, 1]
+
+
+def test_a_strip_too_deep_in_a_plate_to_trim_is_an_error_saying_why():
+    # Edges 5° apart: the sharp fold's strip lies in the flat hinge's plates along most of its length.
+    with pytest.raises(FabricationError, match=r"hinge 0 enters plate 2 by .* at vertex 0 \(a plate of hinge 1, "
+                       r"whose edge meets its edge there at 5\.0°\).*less than its thickness 0\.6 mm.*"
+                       r"no printable resolution"):  # fmt: skip
+        _layout(two_hinges_at_a_vertex(5, 30, 180))
 
 
 def test_a_pair_too_sharp_to_trim_is_an_error_saying_why():
@@ -156,6 +227,32 @@ def test_multijet_reports_the_trim_and_writes_solids_that_do_not_overlap(tmp_pat
         )
     (trim,) = result.details["hinge_trims"]
     assert trim["vertex"] == 0 and sorted([trim["hinge"], *trim["overlapped_hinges"]]) == [0, 1]
+    reader = STEPControl_Reader()
+    assert reader.ReadFile(str(tmp_path / "pair.step")) == IFSelect_ReturnStatus.IFSelect_RetDone
+    reader.TransferRoots()
+    solids = solids_of(reader.OneShape())
+    assert len(solids) == structure.n_walls + structure.n_hinges
+    for i in range(len(solids)):
+        for j in range(i + 1, len(solids)):
+            assert volume(BRepAlgoAPI_Common(solids[i], solids[j]).Shape()) < 1e-9
+
+
+def test_multijet_reports_a_plate_trim_and_writes_solids_that_do_not_overlap(tmp_path):
+    from archcad_print.brep import solids_of, volume
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+    from OCP.IFSelect import IFSelect_ReturnStatus
+    from OCP.STEPControl import STEPControl_Reader
+
+    structure = two_hinges_at_a_vertex(45, 45, 180)  # a sharp fold beside a flat one: no plates meet
+    with pytest.warns(UserWarning, match=r"hinge 0 entered plate 2, 3 by .* at vertex 0: its strip is trimmed"):
+        result = MultiJet().fabricate(
+            FabricationJob(structure, ("step",), "pair"), MultiJetParams(**PARAMS), Context(output_dir=tmp_path)
+        )
+    trims = result.details["hinge_trims"]
+    (plate,) = [t for t in trims if t["reason"] == "plate"]
+    assert (plate["hinge"], plate["vertex"], plate["overlapped_plates"]) == (0, 0, [2, 3])
+    assert plate["depth_mm"] > 0.1 and plate["trimmed_mm"] > 0.05 and plate["length_mm"] >= 0.6
+    json.dumps(result.details)  # report.json takes it as it is
     reader = STEPControl_Reader()
     assert reader.ReadFile(str(tmp_path / "pair.step")) == IFSelect_ReturnStatus.IFSelect_RetDone
     reader.TransferRoots()
