@@ -394,22 +394,15 @@ def _plate_conflicts(
     one of the hinge's own two and has a vertex of the hinge's edge. (Strips entering a
     plate away from their edge's vertices are left to the overlap check, which names them.)
     """
-    from scipy.sparse import csr_matrix
-
     n_h = len(strips)
     pairs = candidate_pairs(np.concatenate([strips.bounds(), plates.bounds()]))
     pairs = pairs[(pairs[:, 0] < n_h) & (pairs[:, 1] >= n_h)]
     hinge, wall = pairs[:, 0], pairs[:, 1] - n_h
-    incidence = csr_matrix(
-        (
-            np.ones(structure.wall_vertices.size, dtype=bool),
-            (np.repeat(np.arange(structure.n_walls), structure.wall_sizes), structure.wall_vertices),
-        ),
-        shape=(structure.n_walls, structure.n_vertices),
-    )
+    n_v = np.int64(structure.n_vertices)
+    corners = np.repeat(np.arange(structure.n_walls, dtype=np.int64), structure.wall_sizes) * n_v
+    corners += structure.wall_vertices  # one key per (wall, vertex) corner
     u, v = structure.hinge_vertices[hinge, 0], structure.hinge_vertices[hinge, 1]
-    has_u = np.asarray(incidence[wall, u]).ravel().astype(bool)
-    has_v = np.asarray(incidence[wall, v]).ravel().astype(bool)
+    has_u, has_v = np.isin(wall * n_v + u, corners), np.isin(wall * n_v + v, corners)
     own = (structure.hinge_walls[hinge, 0] == wall) | (structure.hinge_walls[hinge, 1] == wall)
     near = ~own & (has_u | has_v)
     hinge, wall, u, v, has_u, has_v = hinge[near], wall[near], u[near], v[near], has_u[near], has_v[near]

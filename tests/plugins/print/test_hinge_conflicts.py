@@ -87,12 +87,14 @@ def _overlap(prisms: Prisms) -> float:
 def _strip_overlap(solids) -> float:
     """Volume (mm³) the strips share with each other or with any plate, exactly (manifold3d).
 
-    The toy's plates, not inset at the shared vertex, may meet each other there: the
-    strips are measured against the union of the plates, whatever the plates share.
+    The toy's plates, not inset at the shared vertex, may meet each other there: each
+    strip is measured against the union of the plates, whatever the plates share.
     """
     plates = union(prism_manifolds(solids.plates))
-    everything = union(prism_manifolds(solids.plates) + prism_manifolds(solids.hinges))
-    return float(plates.volume() + solids.hinges.volumes().sum() - everything.volume())
+    into_plates = sum(
+        plates.volume() + strip.volume() - union([plates, strip]).volume() for strip in prism_manifolds(solids.hinges)
+    )
+    return float(into_plates + _overlap(solids.hinges))
 
 
 def _conflicts(structure, solids) -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
@@ -143,7 +145,7 @@ def test_the_trim_is_the_least_that_clears_plus_the_end_gap():
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(gamma=st.floats(25, 150), phi=st.floats(30, 120), phi_other=st.one_of(st.none(), st.floats(30, 300)))
+@given(gamma=st.floats(5, 150), phi=st.floats(30, 120), phi_other=st.one_of(st.none(), st.floats(30, 300)))
 @example(gamma=25.0, phi=116.0, phi_other=None)  # a strip that enters the other hinge's plate, found by hypothesis
 @example(gamma=45.0, phi=45.0, phi_other=180.0)  # a sharp fold's strip deep in a flat hinge's plates
 def test_resolved_strips_never_overlap_and_stay_printable(gamma, phi, phi_other):
