@@ -18,8 +18,10 @@ OCCT's writer needs several GB).
 ``--layout SPEC ...`` times the thickening of each spec's structure (its printed
 configuration and fold range from the spec's own stages): ``lay_out`` (plates, strips and
 the trims at shared vertices) and ``checked_layout`` (the same plus the overlap check of
-all solids), three runs each (the best is printed), with the number of strip and plate
-trims and the overlapping pairs left (0 unless the build is refused). ``--set KEY=YAML``
+all solids), three runs each (the best is printed), against a baseline measured in the
+same run: the same solids laid out from the strip extents found, without searching for
+conflicts ("geometry"). It prints the number of strip and plate trims and the
+overlapping pairs left (0 unless the build is refused). ``--set KEY=YAML``
 replaces a spec key (dotted, e.g. ``mapping={plugin: harmonic}``) and ``--drop KEY``
 removes one, for every spec given.
 """
@@ -226,8 +228,8 @@ def run_layouts(specs: list[str], sets: list[str], drops: list[str], repeats: in
     from archcad.pipeline import Pipeline
 
     print("Thickening of each spec's structure (best of 3 runs, seconds; the machine's current load)")
-    print(f"{'spec':>36} {'walls':>6} {'hinges':>6} {'lay_out':>8} {'checked':>8} {'strip':>6} {'plate':>6} "
-          f"{'overlaps':>8}")  # fmt: skip
+    print(f"{'spec':>36} {'walls':>6} {'hinges':>6} {'geometry':>8} {'lay_out':>8} {'x geom':>6} {'checked':>8} "
+          f"{'strip':>6} {'plate':>6} {'overlaps':>8}")  # fmt: skip
     for spec in specs:
         pipeline = Pipeline.from_text(_edited_spec(Path(spec), sets, drops))
         section = pipeline.spec.fabrication
@@ -237,11 +239,14 @@ def run_layouts(specs: list[str], sets: list[str], drops: list[str], repeats: in
         job = FabricationJob(
             pipeline.structure, ("step",), pipeline.name, None if kinematics is None else kinematics.hinge_angle_range
         )
-        laid, checked, refused = [], [], ""
+        laid, geometry, checked, refused = [], [], [], ""
         for _ in range(repeats):
             start = time.perf_counter()
             layout = lay_out(job, section.params)
             laid.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            lay_out(job, section.params, extents=layout.solids.extents)
+            geometry.append(time.perf_counter() - start)
             start = time.perf_counter()
             try:
                 with warnings.catch_warnings():
@@ -251,11 +256,12 @@ def run_layouts(specs: list[str], sets: list[str], drops: list[str], repeats: in
                 refused = str(error)
             checked.append(time.perf_counter() - start)
         trims = layout.solids.trims
-        reasons = [getattr(trim, "reason", "strip") for trim in trims]
+        reasons = [trim.reason for trim in trims]
         pairs = overlapping_pairs([("plate", layout.solids.plates), ("hinge", layout.solids.hinges)])
         print(
-            f"{Path(spec).stem:>36} {job.structure.n_walls:>6} {job.structure.n_hinges:>6} {min(laid):>8.2f} "
-            f"{min(checked):>8.2f} {reasons.count('strip'):>6} {reasons.count('plate'):>6} {len(pairs):>8}"
+            f"{Path(spec).stem:>36} {job.structure.n_walls:>6} {job.structure.n_hinges:>6} {min(geometry):>8.2f} "
+            f"{min(laid):>8.2f} {min(laid) / min(geometry):>6.1f} {min(checked):>8.2f} {reasons.count('strip'):>6} "
+            f"{reasons.count('plate'):>6} {len(pairs):>8}"
         )
         if refused:
             print(f"{'':>36} refused: {refused[:300]}")
