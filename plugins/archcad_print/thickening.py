@@ -312,9 +312,8 @@ def _strips(start: np.ndarray, axis: np.ndarray, section: np.ndarray, extents: n
     return Prisms(base, (extents[:, 1] - extents[:, 0])[:, None] * axis, HINGE_CAP)
 
 
-def _overlapping_strips(strips: Prisms) -> tuple[np.ndarray, np.ndarray]:
-    """(m, 2) pairs of strips that interpenetrate and (m,) their penetration depths (mm)."""
-    pairs = candidate_pairs(strips.bounds())
+def _overlapping_strips(strips: Prisms, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Of the candidate ``pairs`` of strips, (m, 2) those that interpenetrate and (m,) their depths (mm)."""
     pieces = convex_pieces(strips)
     depth = penetration_depths(pieces, pieces, pairs[:, 0], pairs[:, 1])
     hit = depth > DEPTH_TOLERANCE
@@ -344,7 +343,12 @@ def _resolve_vertex_conflicts(
     untrimmed = extents
     strips = _strips(start, axis, section, extents)
     plate_pieces = convex_pieces(plates)
-    hinge, wall, vertex, at_start, depth = _plate_conflicts(structure, strips, plates, plate_pieces, start, axis)
+    # One broad phase for both: strips only shorten from here, so its pairs stay a superset.
+    n_h = len(strips)
+    pairs = candidate_pairs(np.concatenate([strips.bounds(), plates.bounds()]))
+    strip_pairs = pairs[pairs[:, 1] < n_h]
+    plate_pairs = pairs[(pairs[:, 0] < n_h) & (pairs[:, 1] >= n_h)] - np.array([0, n_h])
+    hinge, wall, vertex, at_start, depth = _plate_conflicts(structure, strips, plate_pairs, plate_pieces, start, axis)
     kept = (plate_pieces[0][wall], plate_pieces[1][wall])
     need = _least_cuts(start, axis, section, extents, hinge, at_start, kept, min_length)
     impossible = ~np.isfinite(need)
@@ -363,7 +367,7 @@ def _resolve_vertex_conflicts(
             f"thickness {min_length:g} mm ({int(short.sum())} such hinges): no printable resolution; use a "
             "thinner fabrication.params.hinge_thickness or print another configuration"
         )
-    trimmed, strip_cuts = _clear_strips(structure, start, axis, section, base, end_gap, min_length)
+    trimmed, strip_cuts = _clear_strips(structure, start, axis, section, base, end_gap, min_length, strip_pairs)
     final = _strip_pieces(start[hinge], axis[hinge], section[hinge], trimmed[hinge])
     still = penetration_depths(final, kept, np.arange(hinge.size), np.arange(hinge.size)) > DEPTH_TOLERANCE
     if still.any():
@@ -381,7 +385,7 @@ def _resolve_vertex_conflicts(
 def _plate_conflicts(
     structure: Structure,
     strips: Prisms,
-    plates: Prisms,
+    pairs: np.ndarray,
     plate_pieces: tuple[np.ndarray, np.ndarray],
     start: np.ndarray,
     axis: np.ndarray,
@@ -389,15 +393,12 @@ def _plate_conflicts(
     """Strips that enter a plate of another hinge at a vertex of their edge.
 
     Returns (m,) arrays: the hinge, the wall (its plate), the shared vertex, whether that
-    vertex starts the hinge's edge, and the separating-axis depth. Candidates come from
-    one broad phase of strips and plates together; a plate counts when its wall is not
-    one of the hinge's own two and has a vertex of the hinge's edge. (Strips entering a
+    vertex starts the hinge's edge, and the separating-axis depth. Of the candidate
+    (hinge, wall) ``pairs``, a plate counts when its wall is not one of the hinge's own
+    two and has a vertex of the hinge's edge. (Strips entering a
     plate away from their edge's vertices are left to the overlap check, which names them.)
     """
-    n_h = len(strips)
-    pairs = candidate_pairs(np.concatenate([strips.bounds(), plates.bounds()]))
-    pairs = pairs[(pairs[:, 0] < n_h) & (pairs[:, 1] >= n_h)]
-    hinge, wall = pairs[:, 0], pairs[:, 1] - n_h
+    hinge, wall = pairs[:, 0], pairs[:, 1]
     n_v = np.int64(structure.n_vertices)
     corners = np.repeat(np.arange(structure.n_walls, dtype=np.int64), structure.wall_sizes) * n_v
     corners += structure.wall_vertices  # one key per (wall, vertex) corner
@@ -410,7 +411,7 @@ def _plate_conflicts(
     hit = depth > DEPTH_TOLERANCE
     hinge, wall, u, v, has_u, has_v, depth = (x[hit] for x in (hinge, wall, u, v, has_u, has_v, depth))
     # A plate at both ends of the edge (rare): the end nearer its centre.
-    along = np.einsum("mj,mj->m", plates.base[wall].mean(axis=1) - start[hinge], axis[hinge])
+    along = np.einsum("mj,mj->m", plate_pieces[0][wall, 0].mean(axis=1) - start[hinge], axis[hinge])
     length = np.linalg.norm(structure.vertices[v] - structure.vertices[u], axis=1)
     at_start = np.where(has_u & has_v, along < 0.5 * length, has_u)
     return hinge, wall, np.where(at_start, u, v), at_start, depth
@@ -456,6 +457,7 @@ def _clear_strips(
     extents: np.ndarray,
     end_gap: float,
     min_length: float,
+    candidates: np.ndarray,
 ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """Trim strips that overlap each other at a shared vertex until they clear each other.
 
@@ -466,11 +468,12 @@ def _clear_strips(
     ends) shorter than ``min_length``, its pairs cut the other strip instead when that
     one can take it. Cutting only shortens strips, so pairs resolved separately stay
     resolved together. Returns the trimmed extents and the cuts made (cut strip, the
-    strip it cleared, vertex, depth, whether at the start of its edge). Raises
+    strip it cleared, vertex, depth, whether at the start of its edge). ``candidates``
+    are the strip pairs whose bounding boxes meet. Raises
     FabricationError when strips overlap without sharing a vertex, or when neither cut
     leaves a strip at least ``min_length`` (its thickness) long.
     """
-    pairs, depth = _overlapping_strips(_strips(start, axis, section, extents))
+    pairs, depth = _overlapping_strips(_strips(start, axis, section, extents), candidates)
     none = np.zeros(0, dtype=np.int64)
     if not len(pairs):
         return extents, (none, none, none, np.zeros(0), np.zeros(0, dtype=bool))
@@ -526,7 +529,7 @@ def _clear_strips(
             "printable resolution; use a thinner fabrication.params.hinge_thickness"
         )
     cut, keep, at_start = cut[chosen], keep[chosen], at_start[chosen]
-    left, _ = _overlapping_strips(_strips(start, axis, section, trimmed))
+    left, _ = _overlapping_strips(_strips(start, axis, section, trimmed), candidates)
     if len(left):
         raise FabricationError(
             f"hinges {left[0].tolist()} still overlap after trimming at their shared vertex "
