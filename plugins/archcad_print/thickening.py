@@ -76,7 +76,8 @@ class HingeTrim:
     ``reason`` says what that was: ``"strip"``, the strips of the hinges ``others``, or
     ``"plate"``, the plates ``others`` (plate w thickens wall w; none of them is one of
     the hinge's own two). A strip end cut for both reasons has one record of each, with
-    the same ``trimmed_mm``: the end is cut by the larger of the two least cuts.
+    the same ``trimmed_mm``: how much shorter that end is in all (the cut that clears
+    the plates, then what more, if anything, clears the strips).
     """
 
     hinge: int
@@ -395,8 +396,8 @@ def _plate_conflicts(
     Returns (m,) arrays: the hinge, the wall (its plate), the shared vertex, whether that
     vertex starts the hinge's edge, and the separating-axis depth. Of the candidate
     (hinge, wall) ``pairs``, a plate counts when its wall is not one of the hinge's own
-    two and has a vertex of the hinge's edge. (Strips entering a
-    plate away from their edge's vertices are left to the overlap check, which names them.)
+    two and has a vertex of the hinge's edge. (Strips entering a plate away from their
+    edge's vertices are left to the overlap check, which names them.)
     """
     hinge, wall = pairs[:, 0], pairs[:, 1]
     n_v = np.int64(structure.n_vertices)
