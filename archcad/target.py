@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
@@ -23,6 +24,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Difference",
+    "FlatCap",
+    "SharpFeatures",
     "Intersection",
     "PlanarShape",
     "TargetShape",
@@ -59,6 +62,32 @@ def sobol_centroid(
         raise GeometryError("no point of the target's bounding box lies inside it; it encloses no volume")
     centroid: np.ndarray = inside.mean(axis=0)
     return centroid
+
+
+@dataclass(frozen=True, eq=False)
+class FlatCap:
+    """A flat end of the target: the disc of ``radius`` about ``centre`` in the plane with outward unit ``normal``.
+
+    Its circular rim is a sharp crease: the rest of the surface meets the disc there at an angle.
+    """
+
+    centre: np.ndarray
+    normal: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True, eq=False)
+class SharpFeatures:
+    """The sharp features of a target that a boundary placement must respect (:meth:`TargetShape.features`).
+
+    ``caps``: the flat discs bounded by sharp rims. ``side(points, margin)``: (n, 3) points on
+    the rest of the surface (off every cap), at least ``margin`` (mm) from every cap's plane:
+    the closest point on the surface where that is such a point, else the point of the side
+    surface at the nearest allowed distance from the cap, in the direction of the point.
+    """
+
+    caps: tuple[FlatCap, ...]
+    side: Callable[[np.ndarray, float], np.ndarray]
 
 
 class TargetShape(ABC):
@@ -137,6 +166,14 @@ class TargetShape(ABC):
         map's symmetry.
         """
         return sobol_centroid(self.contains, self.bounds)
+
+    def features(self) -> SharpFeatures | None:
+        """The shape's sharp features (flat caps bounded by rims), or None: smooth, or not described.
+
+        A mapping places the template's boundary with them
+        (:func:`archcad.mapping.place_boundary`) so that no cell ends flat on one cap.
+        """
+        return None
 
 
 class PlanarShape(TargetShape):
@@ -370,6 +407,19 @@ class Transformed(TargetShape):
     @property
     def euler_characteristic(self) -> int | None:
         return self.shape.euler_characteristic
+
+    def features(self) -> SharpFeatures | None:
+        inner = self.shape.features()
+        if inner is None:
+            return None
+        caps = tuple(
+            FlatCap(self._to_world(cap.centre[None, :])[0], self.rotation @ cap.normal, cap.radius) for cap in inner.caps
+        )
+
+        def side(points: np.ndarray, margin: float) -> np.ndarray:
+            return self._to_world(inner.side(self._to_local(points), margin))
+
+        return SharpFeatures(caps, side)
 
     @property
     def centroid(self) -> np.ndarray:

@@ -16,6 +16,9 @@ plugins are made of these pieces, and a new mapping can be too:
 - :mod:`~archcad.mapping.foldover`: foldover-free maps: untangling and optimisation
   with a barrier that keeps every tetrahedron of the cells positive, surface vertices
   on the surface: :func:`foldover_free`, :class:`Untangled`;
+- :mod:`~archcad.mapping.placement`: the feature-aware placement of the boundary on a
+  target with flat caps and sharp rims (no cell left flat on a cap):
+  :func:`place_boundary`, :class:`BoundaryPlacement`;
 - :mod:`~archcad.mapping.topology`: the template's topology against the target's
   (Euler characteristic of the boundary surfaces): :func:`check_topology`,
   :func:`solid_euler_characteristic`, :func:`surface_euler_characteristic`, :func:`describe_topology`;
@@ -37,6 +40,7 @@ from archcad.mapping.boundary import boundary_triangles, boundary_vertices
 from archcad.mapping.cache import CODE_VERSION, cache_key, cached, load_cached, store_cached
 from archcad.mapping.foldover import Untangled, foldover_free
 from archcad.mapping.laplace import harmonic_interior, inverted_cells, tet_mesh, untangle
+from archcad.mapping.placement import BoundaryPlacement, place_boundary
 from archcad.mapping.topology import (
     check_topology,
     describe_topology,
@@ -47,6 +51,7 @@ from archcad.mapping.topology import (
 __all__ = [
     "CODE_VERSION",
     "Alignment",
+    "BoundaryPlacement",
     "Region",
     "Untangled",
     "align",
@@ -60,6 +65,7 @@ __all__ = [
     "harmonic_interior",
     "inverted_cells",
     "load_cached",
+    "place_boundary",
     "solid_euler_characteristic",
     "store_cached",
     "surface_euler_characteristic",

@@ -24,7 +24,15 @@ from pydantic import Field, ValidationError
 from archcad.context import Context
 from archcad.errors import MappingError, UnknownPluginError
 from archcad.kinds import Mapping, MappingResult, PluginParams
-from archcad.mapping import align, boundary_vertices, cached, check_topology, foldover_free, harmonic_interior
+from archcad.mapping import (
+    align,
+    boundary_vertices,
+    cached,
+    check_topology,
+    foldover_free,
+    harmonic_interior,
+    place_boundary,
+)
 from archcad.structure.template import Template
 from archcad.target import TargetShape
 
@@ -88,13 +96,19 @@ class Harmonic(Mapping):
         if params.boundary == "ot":
             mapped, report["ot"] = _transported(template, target, params, context)
             placed = mapped[boundary]
-        elif params.boundary == "box":
-            fitted, report["box"] = box_fit(template, target)
-            placed = target.project(fitted[boundary])
         else:
-            alignment = align(template, target)
-            placed = target.project(alignment(template.vertices[boundary]))
-            report["alignment"] = alignment.report()
+            if params.boundary == "box":
+                fitted, report["box"] = box_fit(template, target)
+                start = fitted[boundary]
+            else:
+                alignment = align(template, target)
+                start = alignment(template.vertices[boundary])
+                report["alignment"] = alignment.report()
+            # closest points, unless they would leave a cell flat on a cap of the target
+            placement = place_boundary(template, boundary, start, target)
+            placed = placement.points
+            if placement.applied:
+                report["placement"] = placement.report()
         with context.progress.task("harmonic map", total=None):
             rounds = params.repair_iterations if not params.untangle else 0
             vertices, solve = harmonic_interior(template, boundary, placed, repair_iterations=rounds)

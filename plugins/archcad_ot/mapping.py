@@ -30,6 +30,7 @@ from archcad.mapping import (
     cached,
     check_topology,
     foldover_free,
+    place_boundary,
     target_centroid,
 )
 from archcad.structure.template import Template
@@ -170,8 +171,11 @@ def transport_vertices(
     report = _report(result, lattice, mu, align, params)
     if params.snap_boundary:
         b = boundary_vertices(template)
-        images[b] = target.project(images[b])
+        placement = place_boundary(template, b, images[b], target)  # closest points, unless a cap would flatten a cell
+        images[b] = placement.points
         images, report["snap_repair"] = _repair(template, images, b, target)
+        if placement.applied:
+            report["snap_repair"]["placement"] = placement.report()
     return images, report
 
 

@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from archcad.errors import GeometryError
-from archcad.target import PlanarShape, TargetShape, as_points
+from archcad.target import FlatCap, PlanarShape, SharpFeatures, TargetShape, as_points
 
 __all__ = [
     "Box",
@@ -224,6 +224,42 @@ def _segments_closest(p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.
     return c, np.linalg.norm(c - p2[:, None, :], axis=2)
 
 
+def _revolution_features(
+    bottom: float, top: float, radius_at: Callable[[np.ndarray], np.ndarray], project: Callable[[np.ndarray], np.ndarray]
+) -> SharpFeatures | None:
+    """The flat ends (discs of positive radius at z = ``bottom``, ``top``) of a solid of revolution about z.
+
+    ``side`` moves a point whose closest surface point lies on an end or less than the
+    margin from its plane onto the side surface at the nearest allowed height, at the
+    point's angle about the axis; other points go to their closest surface point.
+    """
+    ends = [(bottom, -1.0), (top, 1.0)]
+    caps = tuple(
+        FlatCap(np.array([0.0, 0.0, z]), np.array([0.0, 0.0, sign]), float(radius_at(np.array([z]))[0]))
+        for z, sign in ends
+        if float(radius_at(np.array([z]))[0]) > 0
+    )
+    if not caps:
+        return None
+    has_bottom, has_top = (any(c.normal[2] == s for c in caps) for s in (-1.0, 1.0))
+
+    def side(points: np.ndarray, margin: float) -> np.ndarray:
+        p = as_points(points)
+        q = project(p)
+        m = min(float(margin), 0.25 * (top - bottom))
+        lo = bottom + m if has_bottom else bottom
+        hi = top - m if has_top else top
+        z = np.clip(q[:, 2], lo, hi)
+        moved = z != q[:, 2]
+        if not moved.any():
+            return q
+        direction = _unit(p[moved, :2], np.array([1.0, 0.0]))
+        q[moved] = np.column_stack([direction * radius_at(z[moved])[:, None], z[moved]])
+        return q
+
+    return SharpFeatures(caps, side)
+
+
 class Revolution(TargetShape):
     """A solid of revolution about z with a polygonal meridian (cylinder, cone, frustum).
 
@@ -284,6 +320,10 @@ class Revolution(TargetShape):
         moment = r0**2 / 2.0 + 2.0 * r0 * d / 3.0 + d**2 / 4.0
         volume = float(np.sum(dz * square))
         return np.array([0.0, 0.0, float(np.sum(dz * (z0 * square + dz * moment))) / volume])
+
+    def features(self) -> SharpFeatures | None:
+        """The discs that close the ends (where the radius there is positive); their rims are sharp."""
+        return _revolution_features(float(self.z[0]), float(self.z[-1]), self.radius_at, self.project)
 
     def __repr__(self) -> str:
         return f"Revolution({self.name!r}, heights={self.z.tolist()!r}, radii={self.r.tolist()!r})"
@@ -353,6 +393,10 @@ class Hyperboloid(TargetShape):
     @property
     def centroid(self) -> np.ndarray:
         return np.zeros(3)  # symmetric about the origin
+
+    def features(self) -> SharpFeatures | None:
+        """The two end discs of radius ``end_radius``; their rims are sharp."""
+        return _revolution_features(-self.h / 2, self.h / 2, self.radius_at, self.project)
 
     def __repr__(self) -> str:
         return f"Hyperboloid(waist_radius={self.a!r}, end_radius={self.big!r}, height={self.h!r})"

@@ -1,0 +1,134 @@
+"""Feature-aware boundary placement: no cell left flat on a flat cap of the target, every vertex on the surface."""
+
+import numpy as np
+import pytest
+from archcad_harmonic.mapping import box_fit
+from archcad_honeycombs import Honeycomb, HoneycombParams
+from archcad_shapes import analytic as A  # noqa: N812 - short alias for the shapes
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from archcad.context import Context
+from archcad.mapping import boundary_vertices, foldover_free, harmonic_interior, place_boundary
+from archcad.target import Transformed, rotation_matrix
+
+CONE = A.Revolution([-15, 15], [15, 0], "cone")
+FRUSTUM = A.Revolution([-15, 15], [15, 6], "frustum")
+HYPERBOLOID = A.Hyperboloid(8, 14, 30)
+SIZE = 30.0
+
+
+@pytest.fixture(scope="module")
+def block():
+    """The #1 2^3 block (tetrahedra and octahedra; its corner tetrahedra have every vertex on the boundary)."""
+    template = Honeycomb().build(HoneycombParams(number=1, repeat=(2, 2, 2), edge=10), Context())
+    return template, boundary_vertices(template)
+
+
+def _squashed_start(template, boundary, target, squash):
+    """The block stretched onto the target's box, then narrowed about the axis: the corners come near the rims."""
+    fitted, _ = box_fit(template, target)
+    start = fitted[boundary].copy()
+    start[:, :2] *= squash
+    return fitted, start
+
+
+def _flat_on_a_cap(template, boundary, points, target):
+    """Cells whose every vertex lies in the plane of one cap of ``target``."""
+    on = np.zeros((len(target.features().caps), template.n_vertices), dtype=bool)
+    for k, cap in enumerate(target.features().caps):
+        on[k, boundary] = np.abs((points[boundary] - cap.centre) @ cap.normal) <= 1e-9 * SIZE
+    cell = template.face_cell[template.corner_face]
+    v = template.face_vertices
+    return {int(c) for k in range(on.shape[0]) for c in np.unique(cell) if on[k, v[cell == c]].all()}
+
+
+def test_smooth_targets_and_unproblematic_starts_keep_the_closest_points_bit_for_bit(block):
+    template, boundary = block
+    sphere = A.Sphere(15)
+    assert sphere.features() is None
+    start = box_fit(template, sphere)[0][boundary]
+    placed = place_boundary(template, boundary, start, sphere)
+    assert not placed.applied and np.array_equal(placed.points, sphere.project(start))
+    _, start = _squashed_start(template, boundary, FRUSTUM, 1.0)  # no cell would be flat: closest points
+    placed = place_boundary(template, boundary, start, FRUSTUM)
+    assert placed.flat_cells == 0 and np.array_equal(placed.points, FRUSTUM.project(start))
+
+
+def test_a_corner_tetrahedron_at_the_frustums_rim_leaves_the_base_and_the_untangler_keeps_the_surface(block):
+    template, boundary = block
+    fitted, start = _squashed_start(template, boundary, FRUSTUM, 0.6)
+    closest = FRUSTUM.project(start)
+    assert _flat_on_a_cap(template, boundary, _with(fitted, boundary, closest), FRUSTUM)  # the problem
+    placed = place_boundary(template, boundary, start, FRUSTUM)
+    assert placed.flat_cells >= 1 and placed.left_caps >= 1
+    vertices = _with(fitted, boundary, placed.points)
+    assert not _flat_on_a_cap(template, boundary, vertices, FRUSTUM)
+    assert np.max(np.linalg.norm(FRUSTUM.project(placed.points) - placed.points, axis=1)) < 1e-9 * SIZE
+    moved = np.flatnonzero(np.any(placed.points != closest, axis=1))
+    assert moved.size == placed.left_caps  # only the vertices that left a cap moved
+    assert np.all(np.abs(placed.points[moved, 2]) < 15 - 0.05)  # off both caps' planes, by a margin
+    interior, _ = harmonic_interior(template, boundary, placed.points, repair_iterations=0)
+    untangled = foldover_free(template, interior, boundary, FRUSTUM.project, inside=FRUSTUM)
+    assert untangled.inverted == 0 and untangled.off_surface == 0 and untangled.outside == 0
+
+
+@pytest.mark.slow
+def test_the_closest_points_alone_need_the_untanglers_last_resort_there(block):
+    template, boundary = block
+    _, start = _squashed_start(template, boundary, FRUSTUM, 0.6)
+    interior, _ = harmonic_interior(template, boundary, FRUSTUM.project(start), repair_iterations=0)
+    untangled = foldover_free(template, interior, boundary, FRUSTUM.project, inside=FRUSTUM)
+    assert untangled.inverted == 0 and untangled.off_surface > 0  # valid, but vertices left off the surface
+
+
+def _with(vertices, boundary, points):
+    out = vertices.copy()
+    out[boundary] = points
+    return out
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    shape=st.sampled_from(["cone", "frustum", "hyperboloid"]),
+    squash=st.floats(0.3, 1.0),
+    lift=st.floats(-3.0, 3.0),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_no_cell_is_left_flat_on_a_cap_and_every_vertex_is_on_the_surface(block, shape, squash, lift, seed):
+    template, boundary = block
+    target = {"cone": CONE, "frustum": FRUSTUM, "hyperboloid": HYPERBOLOID}[shape]
+    fitted, start = _squashed_start(template, boundary, target, squash)
+    start = start + [0.0, 0.0, lift] + np.random.default_rng(seed).normal(0.0, 1.0, start.shape)
+    placed = place_boundary(template, boundary, start, target)
+    assert np.max(np.linalg.norm(target.project(placed.points) - placed.points, axis=1)) < 1e-9 * SIZE
+    assert not _flat_on_a_cap(template, boundary, _with(fitted, boundary, placed.points), target)
+    assert placed.applied == (placed.flat_cells > 0)
+
+
+def test_features_of_the_shapes():
+    assert [c.normal.tolist() for c in CONE.features().caps] == [[0.0, 0.0, -1.0]]  # the apex is no cap
+    assert [c.radius for c in FRUSTUM.features().caps] == [15.0, 6.0]
+    assert [c.radius for c in HYPERBOLOID.features().caps] == pytest.approx([14.0, 14.0])
+    for shape in (A.Sphere(15), A.Ellipsoid([18, 13, 11]), A.Torus(14, 7)):
+        assert shape.features() is None
+    # The side: on the surface, off the caps by the margin, the closest point where that is allowed.
+    points = np.array([[0.0, 0.0, -20.0], [20.0, 0.0, -14.9], [0.0, 9.0, 0.0], [3.0, 4.0, 16.0]])
+    side = FRUSTUM.features().side(points, 1.0)
+    assert np.allclose(FRUSTUM.project(side), side, atol=1e-12)
+    assert np.all((side[:, 2] >= -14.0 - 1e-12) & (side[:, 2] <= 14.0 + 1e-12))
+    assert np.array_equal(side[2], FRUSTUM.project(points[2:3])[0])
+
+
+def test_a_moved_target_moves_its_features_and_the_placement(block):
+    template, boundary = block
+    rotation = rotation_matrix([30.0, -20.0, 75.0])
+    moved = Transformed(FRUSTUM, rotation=rotation, translation=[5.0, -2.0, 7.0])
+    caps = moved.features().caps
+    assert np.allclose([c.normal for c in caps], [rotation @ [0, 0, -1.0], rotation @ [0, 0, 1.0]])
+    assert np.allclose(caps[1].centre, rotation @ [0, 0, 15.0] + [5.0, -2.0, 7.0])
+    _, start = _squashed_start(template, boundary, FRUSTUM, 0.6)
+    here = place_boundary(template, boundary, start, FRUSTUM)
+    there = place_boundary(template, boundary, start @ rotation.T + [5.0, -2.0, 7.0], moved)
+    assert there.left_caps == here.left_caps >= 1
+    assert np.allclose(there.points, here.points @ rotation.T + [5.0, -2.0, 7.0], atol=1e-9)
