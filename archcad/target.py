@@ -25,9 +25,9 @@ if TYPE_CHECKING:
 __all__ = [
     "Difference",
     "FlatCap",
-    "SharpFeatures",
     "Intersection",
     "PlanarShape",
+    "SharpFeatures",
     "TargetShape",
     "Transformed",
     "Union",
@@ -413,7 +413,8 @@ class Transformed(TargetShape):
         if inner is None:
             return None
         caps = tuple(
-            FlatCap(self._to_world(cap.centre[None, :])[0], self.rotation @ cap.normal, cap.radius) for cap in inner.caps
+            FlatCap(self._to_world(cap.centre[None, :])[0], self.rotation @ cap.normal, cap.radius)
+            for cap in inner.caps
         )
 
         def side(points: np.ndarray, margin: float) -> np.ndarray:

@@ -225,7 +225,10 @@ def _segments_closest(p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.
 
 
 def _revolution_features(
-    bottom: float, top: float, radius_at: Callable[[np.ndarray], np.ndarray], project: Callable[[np.ndarray], np.ndarray]
+    bottom: float,
+    top: float,
+    radius_at: Callable[[np.ndarray], np.ndarray],
+    project: Callable[[np.ndarray], np.ndarray],
 ) -> SharpFeatures | None:
     """The flat ends (discs of positive radius at z = ``bottom``, ``top``) of a solid of revolution about z.
 

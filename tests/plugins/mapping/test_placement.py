@@ -99,7 +99,7 @@ def test_no_cell_is_left_flat_on_a_cap_and_every_vertex_is_on_the_surface(block,
     template, boundary = block
     target = {"cone": CONE, "frustum": FRUSTUM, "hyperboloid": HYPERBOLOID}[shape]
     fitted, start = _squashed_start(template, boundary, target, squash)
-    start = start + [0.0, 0.0, lift] + np.random.default_rng(seed).normal(0.0, 1.0, start.shape)
+    start = start + np.array([0.0, 0.0, lift]) + np.random.default_rng(seed).normal(0.0, 1.0, start.shape)
     placed = place_boundary(template, boundary, start, target)
     assert np.max(np.linalg.norm(target.project(placed.points) - placed.points, axis=1)) < 1e-9 * SIZE
     assert not _flat_on_a_cap(template, boundary, _with(fitted, boundary, placed.points), target)
