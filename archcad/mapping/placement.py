@@ -11,9 +11,10 @@ once, which vertices belong to each cap and which to the side surface:
 1. Every boundary vertex goes to its closest surface point; a vertex whose point lies
    in a cap's plane belongs to that cap.
 2. While some cell has all its vertices on one cap (the rim included), one vertex of
-   it leaves the cap for the side surface: the one deepest inside, measured from the
-   cap's plane at the position it came from, preferring a vertex next to the side
-   surface already (so the side stays one region).
+   it leaves the cap for the side surface: of its vertices next to the side surface
+   (along a boundary edge), the one that came from deepest inside, measured from the
+   cap's plane. A flat cell with no vertex next to the side lies wholly inside the cap:
+   it is left as it is (counted), since a vertex of it would have to cross the cap.
 3. A vertex that left a cap goes to the side surface at least ``SIDE_MARGIN`` boundary
    edges from every cap's plane (:attr:`archcad.target.SharpFeatures.side`): no cell
    keeps all its vertices in one plane, and the untangler, sliding vertices within the
@@ -42,7 +43,7 @@ if TYPE_CHECKING:
 
     from archcad.target import TargetShape
 
-__all__ = ["PLANE_TOL", "SIDE_MARGIN", "BoundaryPlacement", "place_boundary"]
+__all__ = ["BoundaryPlacement", "place_boundary"]
 
 PLANE_TOL = 1e-9
 """A closest point within this fraction of the target's size of a cap's plane lies on the cap."""
@@ -63,18 +64,22 @@ class BoundaryPlacement:
     left_caps : int
         Vertices moved from a cap to the side surface.
     caps_placed : int
-        Caps that had a flat cell.
+        Caps that had a flat cell at their rim.
+    inside_caps : int
+        Flat cells with no vertex next to the side surface (wholly inside a cap): no vertex of
+        theirs can leave the cap without crossing it, so they are left to the untangler.
     """
 
     points: np.ndarray
     flat_cells: int = 0
     left_caps: int = 0
     caps_placed: int = 0
+    inside_caps: int = 0
 
     @property
     def applied(self) -> bool:
         """Whether anything differs from the closest points."""
-        return self.caps_placed > 0
+        return self.left_caps > 0
 
     def report(self) -> dict[str, Any]:
         """Plain JSON values for a mapping's details."""
@@ -83,6 +88,7 @@ class BoundaryPlacement:
             "flat_cells_after_snap": self.flat_cells,
             "left_caps": self.left_caps,
             "caps_placed": self.caps_placed,
+            "flat_inside_caps": self.inside_caps,
         }
 
 
@@ -167,23 +173,26 @@ def place_boundary(
     left = np.zeros(boundary.size, dtype=bool)
     for _ in range(boundary.size):  # every round moves one vertex per flat cell off its cap
         cells, cap_of = _flat_cells(pair_cell, pair_labels(), template.n_cells, len(caps))
-        if cells.size == 0:
-            break
-        cap_placed[cap_of] = True
         near_side = (graph @ (label < 0).astype(float)) > 0
         is_flat = np.zeros(template.n_cells, dtype=bool)
         is_flat[cells] = True
-        take = is_flat[pair_cell]
+        take = is_flat[pair_cell] & (pair_local >= 0)
+        take[take] = near_side[pair_local[take]]  # only a vertex next to the side can leave the cap
+        reachable = np.zeros(template.n_cells, dtype=bool)
+        reachable[pair_cell[take]] = True
+        if not take.any():
+            break
+        cap_placed[cap_of[reachable[cells]]] = True
         c, v = pair_cell[take], pair_local[take]
-        score = depth[v] + np.where(near_side[v], 1e12, 0.0)
-        order = np.lexsort((v, score, c))  # per cell, the best score last (ties: the larger id)
+        order = np.lexsort((v, depth[v], c))  # per cell, the deepest last (ties: the larger id)
         last = np.flatnonzero(np.r_[c[order][1:] != c[order][:-1], True])
         chosen = np.unique(v[order][last])
         label[chosen] = -1
         left[chosen] = True
+    still_flat = _flat_cells(pair_cell, pair_labels(), template.n_cells, len(caps))[0]
     points = snapped.copy()
     if left.any():
         edge = np.linalg.norm(snapped[graph.tocoo().row] - snapped[graph.tocoo().col], axis=1)
         margin = SIDE_MARGIN * float(np.median(edge))
         points[left] = features.side(positions[left], margin)
-    return BoundaryPlacement(points, flat_count, int(left.sum()), int(cap_placed.sum()))
+    return BoundaryPlacement(points, flat_count, int(left.sum()), int(cap_placed.sum()), int(still_flat.size))

@@ -102,8 +102,11 @@ def test_no_cell_is_left_flat_on_a_cap_and_every_vertex_is_on_the_surface(block,
     start = start + np.array([0.0, 0.0, lift]) + np.random.default_rng(seed).normal(0.0, 1.0, start.shape)
     placed = place_boundary(template, boundary, start, target)
     assert np.max(np.linalg.norm(target.project(placed.points) - placed.points, axis=1)) < 1e-9 * SIZE
-    assert not _flat_on_a_cap(template, boundary, _with(fitted, boundary, placed.points), target)
-    assert placed.applied == (placed.flat_cells > 0)
+    # Only a cell wholly inside a cap (no vertex next to the side) may stay flat, and it is counted.
+    assert len(_flat_on_a_cap(template, boundary, _with(fitted, boundary, placed.points), target)) == placed.inside_caps
+    assert placed.applied == (placed.left_caps > 0) and placed.inside_caps <= placed.flat_cells
+    if not placed.applied:
+        assert np.array_equal(placed.points, target.project(start))
 
 
 def test_features_of_the_shapes():
