@@ -64,33 +64,43 @@ FAST = {
 } | {("harmonic", "torus", "#22 ring 2"), ("harmonic", "sphere", "#1 2^3"), ("harmonic", "hyperboloid", "#1 2^3")}
 RIM = (
     "cells with every vertex on the boundary (the corner tetrahedra of #1 2^3, the prisms on the #14 ball's "
-    "surface) meet the sharp rim of the {target}: the untangler's sliding finds no place on the surface that "
-    "keeps all their corners positive, and its last resort leaves a few vertices near, not on, the surface"
+    "surface) meet the {target}, of which the target describes no sharp features (features() is None), so the "
+    "boundary takes the closest points: the untangler's sliding finds no place on the surface that keeps all "
+    "their corners positive, and its last resort leaves a few vertices near, not on, the surface"
 )
-RIMS = {
-    "hyperboloid": "hyperboloid's ends",
-    "twisted prism": "twisted prism's edges",
-    "union": "union's box and the seam of its parts",
+RIMS = {"twisted prism": "twisted prism's edges", "union": "union's box and the seam of its parts"}
+CAP = (
+    "the #14 ball has cells with every vertex on the boundary that the closest points put wholly onto the "
+    "{cap}: the feature-aware placement moves one vertex of each off the cap, but the vertex next to the side "
+    "can lie across the cap from the rim (3.6 mm off the axis, moved to the rim, for harmonic on the cone), "
+    "and the untangler's last resort leaves vertices off the surface (up to {distance} of the target's "
+    "size; {outside} outside)"
+)
+CAPS = {"cone": "cone's base", "frustum": "frustum's base", "hyperboloid": "hyperboloid's ends"}
+CAP_FIGURES = {  # largest distance off the surface, points outside (measured, docs/mapping.md)
+    ("ot", "cone"): ("2.9 %", "16 vertices"),
+    ("ot", "frustum"): ("3.4 %", "1 cell centre and 4 vertices"),
+    ("ot", "hyperboloid"): (OT_HYPERBOLOID_DISTANCE, OT_HYPERBOLOID_OUTSIDE),
+    ("harmonic", "cone"): ("2.9 %", "8 vertices"),
+    ("harmonic", "frustum"): ("2.1 %", "3 vertices"),
+    ("harmonic", "hyperboloid"): ("1.9 %", "8 cell centres and 8 vertices"),
 }
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    (mapping, target, template): RIM.format(target=RIMS.get(target, target))
-    for mapping, target, template in [
-        ("ot", "cone", "#1 2^3"),
-        ("ot", "cone", "#14 ball"),
-        ("ot", "frustum", "#1 2^3"),
-        ("ot", "frustum", "#14 ball"),
-        ("ot", "hyperboloid", "#1 2^3"),
-        ("ot", "hyperboloid", "#14 ball"),
-        ("harmonic", "cone", "#14 ball"),
-        ("harmonic", "frustum", "#14 ball"),
-        ("harmonic", "hyperboloid", "#14 ball"),
-        ("ot", "twisted prism", "#14 ball"),
-        ("harmonic", "twisted prism", "#14 ball"),
-        ("ot", "union", "#1 2^3"),
-        ("harmonic", "union", "#1 2^3"),
-        ("ot", "union", "#14 ball"),
-        ("harmonic", "union", "#14 ball"),
-    ]
+    **{
+        (mapping, target, "#14 ball"): CAP.format(cap=CAPS[target], distance=distance, outside=outside)
+        for (mapping, target), (distance, outside) in CAP_FIGURES.items()
+    },
+    **{
+        (mapping, target, template): RIM.format(target=RIMS[target])
+        for mapping, target, template in [
+            ("ot", "twisted prism", "#14 ball"),
+            ("harmonic", "twisted prism", "#14 ball"),
+            ("ot", "union", "#1 2^3"),
+            ("harmonic", "union", "#1 2^3"),
+            ("ot", "union", "#14 ball"),
+            ("harmonic", "union", "#14 ball"),
+        ]
+    },
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
 
