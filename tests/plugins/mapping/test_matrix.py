@@ -80,7 +80,7 @@ CAPS = {"cone": "cone's base", "frustum": "frustum's base", "hyperboloid": "hype
 CAP_FIGURES = {  # largest distance off the surface, points outside (measured, docs/mapping.md)
     ("ot", "cone"): ("2.9 %", "16 vertices"),
     ("ot", "frustum"): ("3.4 %", "1 cell centre and 4 vertices"),
-    ("ot", "hyperboloid"): (OT_HYPERBOLOID_DISTANCE, OT_HYPERBOLOID_OUTSIDE),
+    ("ot", "hyperboloid"): ("3.8 %", "8 cell centres and 8 vertices"),
     ("harmonic", "cone"): ("2.9 %", "8 vertices"),
     ("harmonic", "frustum"): ("2.1 %", "3 vertices"),
     ("harmonic", "hyperboloid"): ("1.9 %", "8 cell centres and 8 vertices"),
