@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from archcad.errors import MappingError
 from archcad.structure.template import Template
 
 if TYPE_CHECKING:
@@ -142,6 +143,8 @@ def place_boundary(
     """
     boundary = np.asarray(boundary, dtype=np.int64)
     positions = np.asarray(positions, dtype=float)
+    if positions.shape != (boundary.size, 3):
+        raise MappingError(f"positions: expected ({boundary.size}, 3) boundary positions, got shape {positions.shape}")
     snapped = np.asarray(target.project(positions), dtype=float)
     features = target.features()
     if features is None or not features.caps or boundary.size == 0:

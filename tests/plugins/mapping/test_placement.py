@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from archcad.context import Context
+from archcad.errors import MappingError
 from archcad.mapping import boundary_vertices, foldover_free, harmonic_interior, place_boundary
 from archcad.target import Transformed, rotation_matrix
 
@@ -135,3 +136,9 @@ def test_a_moved_target_moves_its_features_and_the_placement(block):
     there = place_boundary(template, boundary, start @ rotation.T + [5.0, -2.0, 7.0], moved)
     assert there.left_caps == here.left_caps >= 1
     assert np.allclose(there.points, here.points @ rotation.T + [5.0, -2.0, 7.0], atol=1e-9)
+
+
+def test_positions_of_the_wrong_shape_are_refused(block):
+    template, boundary = block
+    with pytest.raises(MappingError, match=r"positions: expected \(\d+, 3\)"):
+        place_boundary(template, boundary, np.zeros((3, 3)), FRUSTUM)
