@@ -93,6 +93,24 @@ class TargetShape(ABC):
         distance: np.ndarray = np.linalg.norm(points - self.project(points), axis=1)
         return np.where(self.contains(points), -distance, distance)
 
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Closest surface points (n, 3) and the outward unit normals there (n, 3), or None.
+
+        A row of normals is NaN where the surface has no single normal at that point (an
+        edge, a corner, an apex); None (this default) when the shape gives no normals in
+        closed form. Sliding vertices take the derivative of the projection at a point of
+        the surface as ``I - n nᵀ`` from them, and finite differences where they are NaN.
+        """
+        return self.project(points), None
+
+    def surface_triangles(self) -> np.ndarray | None:
+        """(n, 3, 3) float: the surface as closed, outward-oriented triangles when it is one (a mesh), else None.
+
+        A mapping then measures the inside exactly from line/triangle crossings instead of
+        bisecting with :meth:`contains`.
+        """
+        return None
+
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """(n, 3) float: points drawn uniformly from the inside, by rejection in the box."""
         lo, hi = self.bounds
@@ -208,6 +226,31 @@ class _Combination(TargetShape):
         """Surface points of part ``exclude`` that stay on the combined surface."""
         raise NotImplementedError
 
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """:meth:`project` with the normal of the part whose surface the point lies on.
+
+        NaN where two parts' surfaces meet (a seam), where a part gives no normal there and
+        where :meth:`project` falls back to a part's surface point; None when no part gives normals.
+        """
+        projected = self.project(points)
+        normals = np.full(projected.shape, np.nan)
+        on_parts = np.zeros(len(projected), dtype=np.int64)
+        given = False
+        for shape, sign in zip(self.shapes, self._normal_signs(), strict=True):
+            on_part = np.abs(shape.signed_distance(projected)) <= SIDE_TOL
+            on_parts += on_part
+            rows = np.flatnonzero(on_part)
+            _, part_normals = shape.project_with_normals(projected[rows])
+            if part_normals is not None:
+                given = True
+                normals[rows] = sign * part_normals
+        normals[on_parts != 1] = np.nan
+        return projected, normals if given else None
+
+    def _normal_signs(self) -> list[float]:
+        """+1 for the parts whose outward normal is the combination's, -1 for those it is inward for."""
+        return [1.0] * len(self.shapes)
+
     def _exact_volume(self) -> float | None:
         """The volume when it follows from the parts' volumes alone, else None."""
         return None
@@ -287,6 +330,9 @@ class Intersection(_Combination):
 class Difference(_Combination):
     """Points inside the first shape and outside all the others."""
 
+    def _normal_signs(self) -> list[float]:
+        return [1.0] + [-1.0] * (len(self.shapes) - 1)
+
     def _exact_volume(self) -> float | None:
         first = self.shapes[0].bounds
         if any(_boxes_overlap(first, s.bounds) for s in self.shapes[1:]):
@@ -352,6 +398,19 @@ class Transformed(TargetShape):
 
     def signed_distance(self, points: np.ndarray) -> np.ndarray:
         return self.shape.signed_distance(self._to_local(points))
+
+    def surface_triangles(self) -> np.ndarray | None:
+        triangles = self.shape.surface_triangles()
+        if triangles is None:
+            return None
+        moved: np.ndarray = self._to_world(triangles.reshape(-1, 3)).reshape(-1, 3, 3)
+        if np.linalg.det(self.rotation) < 0:  # a reflection turns the triangles inside out
+            moved = moved[:, ::-1]
+        return moved
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        projected, normals = self.shape.project_with_normals(self._to_local(points))
+        return self._to_world(projected), None if normals is None else normals @ self.rotation.T
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return self._to_world(self.shape.sample(n, rng))

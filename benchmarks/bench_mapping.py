@@ -18,8 +18,9 @@ x #22 blocks of 3^3, 4^3, 5^3, #1 2^3 and a #14 ball (rings for the torus) x ``o
 distance (relative to the target's size), cell centres and vertices outside, seconds.
 
 ``python benchmarks/bench_mapping.py harmonic1000``: ``harmonic`` on a #22 10^3 block
-onto the twisted prism and, measured in the same run as the baseline, the sphere: wall
-and CPU seconds against the 10 s target.
+onto the twisted prism and, measured in the same run as baselines, the same with the
+projection's derivative by finite differences everywhere and the sphere: wall and CPU
+seconds, L-BFGS iterations and quality against the 10 s target.
 
 ``python benchmarks/bench_mapping.py [samples ...]``: unit cube -> unit ball, 10 x 10 x 10 vertex grid (729 hexahedra).
 
@@ -256,31 +257,62 @@ def matrix_templates(torus: bool) -> dict[str, HoneycombParams]:
     }
 
 
+def _harmonic_timed(block, target) -> dict:
+    """``harmonic`` with its wall and CPU seconds, quality figures and the untangler's counts."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = Harmonic().map(block, target, HarmonicParams(), Context())
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    q = mapping_quality(block, result.template, target)
+    lo, hi = target.bounds
+    untangle = result.details["untangle"]
+    return {
+        "wall": wall,
+        "cpu": cpu,
+        "inverted": q.inverted_cells,
+        "min_sj": q.min_scaled_jacobian,
+        "cv": q.volume_cv,
+        "boundary": q.boundary_distance_max / float(np.max(hi - lo)),
+        "centres_out": q.cell_centres_outside,
+        "slid": untangle["slid_vertices"],
+        "iterations": untangle["iterations"],
+    }
+
+
 def harmonic_1000() -> None:
-    """``harmonic`` on a #22 10^3 block (1,000 cells) onto the twisted prism against the sphere, same run."""
+    """``harmonic`` on a #22 10^3 block (1,000 cells) onto the twisted prism against baselines of the same run.
+
+    Baselines: the same mapping with the projection's derivative by finite differences
+    everywhere (the untangler's path before the targets' normals), and the sphere.
+    """
+    from archcad.mapping import foldover
+
     block = Honeycomb().build(HoneycombParams(number=22, repeat=(10, 10, 10), edge=10), Context())
-    print(f"target: {FOLDOVER_TARGET['seconds_1000_cells']:.0f} s wall on 2 cores")
-    print(f"{'target':>14} {'wall s':>7} {'cpu s':>7} {'inv':>4} {'min SJ':>7} {'bd max':>8} {'c out':>5} {'slid':>5}")
-    seconds = {}
-    for label in ("sphere", "twisted prism"):
-        target = TARGETS[label]
-        wall, cpu = time.perf_counter(), time.process_time()
-        result = Harmonic().map(block, target, HarmonicParams(), Context())
-        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-        q = mapping_quality(block, result.template, target)
-        lo, hi = target.bounds
-        seconds[label] = (wall, cpu)
+    print(f"target: {FOLDOVER_TARGET['seconds_1000_cells']:.0f} s on 2 cores (single-threaded: CPU s)")
+    print(
+        f"{'target':>14} {'dP':>8} {'wall s':>7} {'cpu s':>7} {'inv':>4} {'min SJ':>7} {'CV':>6} {'bd max':>8} "
+        f"{'c out':>5} {'slid':>5} {'L-BFGS':>6}"
+    )
+    rows = {}
+    for label, normals in (("sphere", True), ("twisted prism", False), ("twisted prism", True)):
+        foldover._ANALYTIC_DERIVATIVE = normals
+        try:
+            r = _harmonic_timed(block, TARGETS[label])
+        finally:
+            foldover._ANALYTIC_DERIVATIVE = True
+        rows[label, normals] = r
         print(
-            f"{label:>14} {wall:7.2f} {cpu:7.2f} {q.inverted_cells:>4} {q.min_scaled_jacobian:7.3f} "
-            f"{q.boundary_distance_max / float(np.max(hi - lo)):8.1e} {q.cell_centres_outside:>5} "
-            f"{result.details['untangle']['slid_vertices']:>5}",
+            f"{label:>14} {'normals' if normals else 'FD':>8} {r['wall']:7.2f} {r['cpu']:7.2f} {r['inverted']:>4} "
+            f"{r['min_sj']:7.3f} {r['cv']:6.3f} {r['boundary']:8.1e} {r['centres_out']:>5} {r['slid']:>5} "
+            f"{r['iterations']:>6}",
             flush=True,
         )
-    wall, cpu = seconds["twisted prism"]
+    new, old, sphere = rows["twisted prism", True], rows["twisted prism", False], rows["sphere", True]
     print(
-        f"twisted prism / sphere: wall x{wall / seconds['sphere'][0]:.1f}, cpu x{cpu / seconds['sphere'][1]:.1f}; "
-        f"wall / target = {wall / FOLDOVER_TARGET['seconds_1000_cells']:.2f}, "
-        f"cpu / target = {cpu / FOLDOVER_TARGET['seconds_1000_cells']:.2f}"
+        f"twisted prism, normals / finite differences: cpu x{new['cpu'] / old['cpu']:.2f}, "
+        f"L-BFGS iterations {new['iterations']} / {old['iterations']}; "
+        f"/ sphere: cpu x{new['cpu'] / sphere['cpu']:.1f}; "
+        f"cpu / target = {new['cpu'] / FOLDOVER_TARGET['seconds_1000_cells']:.2f}, "
+        f"wall / target = {new['wall'] / FOLDOVER_TARGET['seconds_1000_cells']:.2f}"
     )
 
 

@@ -101,6 +101,9 @@ INSIDE_MARGIN = 0.05
 """m: how deep (in units of a cell's size) the penalty wants free vertices and cell centres inside."""
 INSIDE_BAND = 0.3
 """Points deeper inside than this (units of a cell's size) are left out of the penalty until the next ε update."""
+_ANALYTIC_DERIVATIVE = True
+"""Take dP from the target's normals where it gives them; False: finite differences everywhere (the old
+path, kept as the benchmark's baseline)."""
 
 
 @dataclass(frozen=True)
@@ -313,12 +316,23 @@ class _Inside:
 
     def signed(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances (n,) of (n, 3) points (mm, negative inside) and their gradients (n, 3)."""
-        projected = self.target.project(points)
-        inside = np.asarray(self.target.contains(points), dtype=bool)
+        projected, normals = self.target.project_with_normals(points)
         r = points - projected
         d = np.linalg.norm(r, axis=1)
+        # Where the closest point has a normal n, r = ±|r| n gives the side (and n the gradient) without
+        # an inside test; elsewhere the target's inside test decides.
+        if normals is None:
+            smooth = inside = np.zeros(len(points), dtype=bool)
+        else:
+            smooth = ~np.isnan(normals).any(axis=1)
+            inside = np.einsum("ij,ij->i", r, np.where(smooth[:, None], normals, 0.0)) < 0
+        rough = np.flatnonzero(~smooth)
+        if rough.size:
+            inside[rough] = np.asarray(self.target.contains(points[rough]), dtype=bool)
         sign = np.where(inside, -1.0, 1.0)
         grad = np.where(d[:, None] > 0, r / np.where(d > 0, d, 1.0)[:, None], 0.0) * sign[:, None]
+        if normals is not None:
+            grad[smooth] = normals[smooth]
         return sign * d, grad
 
 
@@ -342,6 +356,7 @@ class _Problem:
         length: float,
         lam: float,
         inside: _Inside | None = None,
+        project_normals: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None]] | None = None,
     ) -> None:
         n_t = elements.size
         jac = elements.jacobian.tocsc()
@@ -359,6 +374,8 @@ class _Problem:
         self.length, self.lam = length, lam
         self.sliding = np.flatnonzero(np.isin(moving, sliding))  # positions within ``moving``
         self.project = project
+        self.project_normals = project_normals
+        self.rough = np.zeros(0, dtype=np.int64)  # sliding points without a normal at the last evaluation
         self.mode = "projected"
         self.kappa = 0.0
         self.eps = 1.0
@@ -414,7 +431,12 @@ class _Problem:
         return projected
 
     def _place(self, z: np.ndarray, derivative: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """Positions (n_moving, 3) and, with ``derivative``, dP_i/dy_k (n_sliding, 3, 3) of the sliding ones."""
+        """Positions (n_moving, 3) and, with ``derivative``, dP_i/dy_k (n_sliding, 3, 3) of the sliding ones.
+
+        With the target's normals n at P(y) the derivative is the tangent projector ``I - n nᵀ``
+        (exact on the surface, where the hold term drives y); finite differences where the
+        target gives none (an edge, an apex) or gives no normals at all.
+        """
         x = z.reshape(-1, 3).copy()
         if self.mode != "projected" or not self.sliding.size:
             return x, None
@@ -422,10 +444,31 @@ class _Problem:
         if not derivative:
             x[self.sliding] = self._project(y)
             return x, None
-        probe = np.concatenate([y, y + FD_STEP * np.eye(3)[0], y + FD_STEP * np.eye(3)[1], y + FD_STEP * np.eye(3)[2]])
-        p = self._project(probe).reshape(4, len(y), 3)
-        x[self.sliding] = p[0]
-        return x, ((p[1:] - p[0]) / FD_STEP).transpose(1, 2, 0)
+        n = len(y)
+        if self.project_normals is None or not _ANALYTIC_DERIVATIVE:
+            p = self._project(np.concatenate([y, *(y + FD_STEP * e for e in np.eye(3))])).reshape(4, n, 3)
+            x[self.sliding] = p[0]
+            return x, ((p[1:] - p[0]) / FD_STEP).transpose(1, 2, 0)
+        # The finite-difference probes of the points that had no normal last time go in the same call.
+        guess = self.rough if self.rough.size and self.rough.max() < n else np.zeros(0, dtype=np.int64)
+        probe = np.concatenate([y, *(y[guess] + FD_STEP * e for e in np.eye(3))])
+        projected, normals = self.project_normals(probe * self.length)
+        p0 = projected[:n] / self.length
+        normal = np.full(y.shape, np.nan) if normals is None else normals[:n]
+        x[self.sliding] = p0
+        dp = np.eye(3) - normal[:, :, None] * normal[:, None, :]
+        rough = np.flatnonzero(np.isnan(normal).any(axis=1))
+        known = np.isin(rough, guess)
+        if known.any():
+            at = np.searchsorted(guess, rough[known])
+            p = projected[n:].reshape(3, guess.size, 3)[:, at] / self.length
+            dp[rough[known]] = ((p - p0[rough[known]]) / FD_STEP).transpose(1, 2, 0)
+        missing = rough[~known]
+        if missing.size:
+            p = self._project(np.concatenate([y[missing] + FD_STEP * e for e in np.eye(3)]))
+            dp[missing] = ((p.reshape(3, missing.size, 3) - p0[missing]) / FD_STEP).transpose(1, 2, 0)
+        self.rough = rough
+        return x, dp
 
     def jacobians(self, z: np.ndarray) -> np.ndarray:
         return _jacobians(self.part, self._place(z, False)[0], self.offset)
@@ -571,6 +614,10 @@ def _foldover_free(
     length = (mapped_volume / max(reference.n_cells, 1)) ** (1.0 / 3.0)
 
     inside = _Inside(inside_target, reference) if inside_target is not None else None
+    # The target's own projection comes with its normals: the analytic derivative of P.
+    project_normals = None
+    if inside_target is not None and project is not None and project == inside_target.project:
+        project_normals = inside_target.project_with_normals
 
     def bad_cells(positions: np.ndarray) -> np.ndarray:
         return np.unique(elements.cell[_dets(elements, positions) <= DEGENERATE_CORNER])
@@ -598,7 +645,7 @@ def _foldover_free(
         if slide.size:
             assert project is not None
             moving = np.union1d(free, slide)
-            problem = _Problem(elements, x, moving, slide, project, length, volume_weight, inside)
+            problem = _Problem(elements, x, moving, slide, project, length, volume_weight, inside, project_normals)
             z = x[moving].ravel() / length
             problem.mode = "penalty"
             for kappa in PENALTIES:

@@ -8,7 +8,8 @@ moves (:class:`Density`).
 
 * The target's intervals come from its inside test: probes at the cell centres,
   every change between inside and outside located by bisection to round-off, so
-  any :class:`~archcad.target.TargetShape` works.
+  any :class:`~archcad.target.TargetShape` works; a target that is a triangle surface
+  (a mesh file) is crossed with its triangles instead, as the source is.
 * The source's intervals come from its boundary faces (fan triangles, the same
   split :mod:`archcad.mapping.alignment` uses for the volume): every line is crossed with
   the triangles and the crossings are ordered; the winding number says which
@@ -19,12 +20,24 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from archcad.errors import MappingError
 
-__all__ = ["Density", "Lattice", "coverage", "density", "intervals_from_inside_test", "intervals_from_triangles"]
+if TYPE_CHECKING:
+    from archcad.target import TargetShape
+
+__all__ = [
+    "Density",
+    "Lattice",
+    "coverage",
+    "density",
+    "intervals_from_inside_test",
+    "intervals_from_triangles",
+    "target_intervals",
+]
 
 _BISECTION_STEPS = 48
 _CHUNK_PROBES = 2_000_000
@@ -242,6 +255,27 @@ def coverage(
     # The running sums leave round-off (~1e-17) in cells the region does not reach; a
     # density's support is where it is positive, so those must be exact zeros.
     return np.where(out > ROUND_OFF, out, 0.0)
+
+
+def target_intervals(target: TargetShape, lattice: Lattice, sub: int) -> Intervals:
+    """The target's inside intervals: exact crossings with its triangles where it is a mesh, else bisection.
+
+    Crossing every line with the triangles costs about lines x triangles per line (a
+    bounding-box broad phase); bisecting with a mesh's ray-parity inside test took minutes.
+    """
+    triangles = target.surface_triangles()
+    if triangles is None:
+        return intervals_from_inside_test(target.contains, lattice, sub)
+    positions = lattice.line_positions(sub)
+    if len(positions) != 2:
+        raise MappingError("target: a triangle surface is measured on a 3-D lattice only")
+    line, a, b = intervals_from_triangles(triangles, positions)
+    if line.size == 0:
+        raise MappingError(
+            "target: no grid line crosses the target's triangles; the target encloses no volume "
+            "(or is thinner than the grid step: raise mapping.params.samples)"
+        )
+    return line, a, b
 
 
 def intervals_from_inside_test(

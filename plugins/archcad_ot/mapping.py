@@ -34,7 +34,15 @@ from archcad.mapping import (
 )
 from archcad.structure.template import Template
 from archcad.target import PlanarShape, TargetShape, Transformed
-from archcad_ot.grid import Density, Intervals, Lattice, density, intervals_from_inside_test, intervals_from_triangles
+from archcad_ot.grid import (
+    Density,
+    Intervals,
+    Lattice,
+    density,
+    intervals_from_inside_test,
+    intervals_from_triangles,
+    target_intervals,
+)
 
 if TYPE_CHECKING:
     from archcad_ot.bfm import BFMResult
@@ -163,7 +171,7 @@ def transport_vertices(
     lattice = _lattice([target.bounds, np.array([aligned.min(axis=0), aligned.max(axis=0)])], step)
     _check_memory(lattice.size)
     triangles = boundary_triangles(template, align)
-    nu = density(lattice, params.lines, lambda lat, k: intervals_from_inside_test(target.contains, lat, k))
+    nu = density(lattice, params.lines, lambda lat, k: target_intervals(target, lat, k))
     mu = density(lattice, params.lines, lambda lat, k: intervals_from_triangles(triangles, lat.line_positions(k)))
     result = _solve(lattice, mu, nu, params, context)
     images = _images(lattice, mu, result, aligned, params)

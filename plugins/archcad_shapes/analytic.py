@@ -31,6 +31,10 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return np.where(norm > 1e-300, v / np.where(norm > 1e-300, norm, 1.0), fallback)
 
 
+_FEATURE_RTOL = 1e-9
+"""Relative to a shape's size: a surface point this close to an edge, rim or apex has no single normal."""
+
+
 class Sphere(TargetShape):
     """A ball of radius ``radius`` about the origin."""
 
@@ -72,6 +76,12 @@ class Sphere(TargetShape):
 
     def __repr__(self) -> str:
         return f"Sphere(radius={self.radius!r})"
+
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        projected = self.project(points)
+        return projected, projected / self.radius
 
 
 class Ellipsoid(TargetShape):
@@ -163,6 +173,12 @@ class Ellipsoid(TargetShape):
     def __repr__(self) -> str:
         return f"Ellipsoid(radii={self.radii.tolist()!r})"
 
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        projected = self.project(points)
+        return projected, _unit(projected / self.radii**2, np.array([0.0, 0.0, 1.0]))
+
 
 class Box(TargetShape):
     """An axis-aligned box of edge lengths ``size`` centred on the origin."""
@@ -213,6 +229,16 @@ class Box(TargetShape):
 
     def __repr__(self) -> str:
         return f"Box(size={(2 * self.half).tolist()!r})"
+
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The face's axis; NaN on the box's edges and corners (two or three coordinates at a face)."""
+        projected = self.project(points)
+        at_face = np.abs(np.abs(projected) - self.half) <= _FEATURE_RTOL * float(self.half.max())
+        normals = np.where(at_face, np.sign(projected), 0.0)
+        normals[at_face.sum(axis=1) != 1] = np.nan
+        return projected, normals
 
 
 def _segments_closest(p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -288,6 +314,29 @@ class Revolution(TargetShape):
     def __repr__(self) -> str:
         return f"Revolution({self.name!r}, heights={self.z.tolist()!r}, radii={self.r.tolist()!r})"
 
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The normal of the meridian segment the point lies on; NaN at the meridian's corners (rims, apex)."""
+        projected = self.project(points)
+        rho = np.hypot(projected[:, 0], projected[:, 1])
+        meridian = np.column_stack([rho, projected[:, 2]])
+        _, d = _segments_closest(meridian, self._a, self._b)
+        segment = np.argmin(d, axis=1)
+        a, b = self._a[segment], self._b[segment]
+        ab = b - a
+        length = np.linalg.norm(ab, axis=1)
+        t = np.einsum("ij,ij->i", meridian - a, ab) / np.maximum(length**2, 1e-300)
+        tol = _FEATURE_RTOL * float(np.ptp(self.z) + self.r.max())
+        # Interior of a segment, or the centre of an end disc (on the axis, smooth there).
+        axis_end = (ab[:, 1] == 0) & (rho <= tol)
+        smooth = (length > tol) & (((t * length > tol) & ((1.0 - t) * length > tol)) | axis_end)
+        n_meridian = np.column_stack([ab[:, 1], -ab[:, 0]]) / np.maximum(length, 1e-300)[:, None]
+        direction = _unit(projected[:, :2], np.array([1.0, 0.0]))
+        normals = np.column_stack([direction * n_meridian[:, :1], n_meridian[:, 1]])
+        normals[~smooth] = np.nan
+        return projected, normals
+
 
 class Hyperboloid(TargetShape):
     """A hyperboloid of one sheet about z, :math:`\\rho(z) = a \\sqrt{1 + (z / c)^2}`, |z| <= h/2.
@@ -357,6 +406,22 @@ class Hyperboloid(TargetShape):
     def __repr__(self) -> str:
         return f"Hyperboloid(waist_radius={self.a!r}, end_radius={self.big!r}, height={self.h!r})"
 
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The side's gradient of rho^2/a^2 - z^2/c^2 or the end's axis; NaN on the end rims."""
+        projected = self.project(points)
+        rho = np.hypot(projected[:, 0], projected[:, 1])
+        z = projected[:, 2]
+        tol = _FEATURE_RTOL * (self.h + self.big)
+        end = np.abs(z) >= self.h / 2 - tol
+        rim = end & (rho >= self.big - tol)
+        direction = _unit(projected[:, :2], np.array([1.0, 0.0]))
+        side = _unit(np.column_stack([direction * (rho / self.a**2)[:, None], -z / self.c**2]), np.zeros(3))
+        normals = np.where(end[:, None], np.column_stack([np.zeros((len(z), 2)), np.sign(z)]), side)
+        normals[rim] = np.nan
+        return projected, normals
+
 
 class Torus(TargetShape):
     """A solid torus about z: tube of radius ``minor_radius`` around a circle of ``major_radius``."""
@@ -403,6 +468,14 @@ class Torus(TargetShape):
 
     def __repr__(self) -> str:
         return f"Torus(major_radius={self.big!r}, minor_radius={self.small!r})"
+
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        projected = self.project(points)
+        q, _ = self._tube(projected)
+        direction = _unit(projected[:, :2], np.array([1.0, 0.0]))
+        return projected, np.column_stack([direction * (q[:, :1] / self.small), q[:, 1] / self.small])
 
 
 def _polygon_contains(outline: np.ndarray, p2: np.ndarray) -> np.ndarray:
@@ -676,3 +749,30 @@ class TwistedPrism(TargetShape):
 
     def __repr__(self) -> str:
         return f"TwistedPrism(sides={self.sides}, radius={self.radius!r}, height={self.height!r}, twist={self.twist!r})"
+
+    # Normals in closed form (the derivative of the projection for sliding vertices).
+
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """A side face's ``X_s x X_z`` or a cap's axis; NaN on the twisted edges and the caps' rims."""
+        projected = self.project(points)
+        z = projected[:, 2]
+        local = self._rotate(projected[:, :2], -self._angle(z))
+        a_all, b_all = self.polygon, np.roll(self.polygon, -1, axis=0)
+        _, d = _segments_closest(local, a_all, b_all)
+        side = np.argmin(d, axis=1)
+        a, e = a_all[side], (b_all - a_all)[side]
+        s = np.einsum("ij,ij->i", local - a, e) / np.einsum("ij,ij->i", e, e)
+        tol = _FEATURE_RTOL * (self.radius + self.height)
+        edge_length = float(np.linalg.norm(e[0])) if len(e) else 1.0
+        cap = np.abs(z) >= self.height / 2 - tol
+        on_side = d[np.arange(len(z)), side] <= tol
+        inner = (s * edge_length > tol) & ((1.0 - s) * edge_length > tol)
+        # X_s = (R e, 0), X_z = (rate (-x, y ...), 1): the outward normal of the side face.
+        angle = self._angle(z)
+        re = self._rotate(e, angle)
+        zx, zy = -self.rate * projected[:, 1], self.rate * projected[:, 0]
+        side_normal = _unit(np.column_stack([re[:, 1], -re[:, 0], re[:, 0] * zy - re[:, 1] * zx]), np.zeros(3))
+        cap_normal = np.column_stack([np.zeros((len(z), 2)), np.sign(z)])
+        normals = np.where(cap[:, None], cap_normal, side_normal)
+        normals[(cap & on_side) | (~cap & ~(on_side & inner))] = np.nan
+        return projected, normals

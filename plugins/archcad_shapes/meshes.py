@@ -153,6 +153,32 @@ class MeshShape(TargetShape):
             out[start : start + CHUNK] = closest
         return out
 
+    def project_with_normals(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Closest points and their triangle's normal; NaN on the triangles' edges and corners.
+
+        A closest point inside a triangle (every barycentric coordinate above ``1e-9``) has
+        that triangle's plane as its tangent plane; on an edge or at a corner the projection
+        collapses a wedge of space and has no single normal.
+        """
+        import trimesh
+
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        out = np.empty_like(points)
+        normals = np.full_like(points, np.nan)
+        for start in range(0, len(points), CHUNK):
+            rows = slice(start, start + CHUNK)
+            closest, _, triangle = trimesh.proximity.closest_point(self.mesh, points[rows])
+            out[rows] = closest
+            corners = self.mesh.triangles[triangle]
+            barycentric = trimesh.triangles.points_to_barycentric(corners, closest)
+            inner = np.all(barycentric > 1e-9, axis=1)
+            normals[rows][inner] = self.mesh.face_normals[triangle[inner]]
+        return out, normals
+
+    def surface_triangles(self) -> np.ndarray | None:
+        """The mesh's triangles (closed and outward: :func:`load_mesh` checks and orients them)."""
+        return np.asarray(self.mesh.triangles, dtype=float)
+
     @property
     def bounds(self) -> np.ndarray:
         return np.asarray(self.mesh.bounds, dtype=float)
