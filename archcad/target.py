@@ -238,6 +238,7 @@ class _Combination(TargetShape):
         given = False
         for shape, sign in zip(self.shapes, self._normal_signs(), strict=True):
             on_part = np.abs(shape.signed_distance(projected)) <= SIDE_TOL
+            on_part[on_part] = self._on_surface(projected[on_part], exclude=shape)
             on_parts += on_part
             rows = np.flatnonzero(on_part)
             _, part_normals = shape.project_with_normals(projected[rows])

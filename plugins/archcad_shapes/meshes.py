@@ -55,6 +55,7 @@ import sys
 import types
 import warnings
 from collections.abc import Callable, Iterator
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -132,15 +133,70 @@ class MeshShape(TargetShape):
             raise GeometryError(f"{label}: the mesh encloses no volume")
 
     def contains(self, points: np.ndarray) -> np.ndarray:
-        """Inside test by ray parity, in chunks of ``CHUNK`` points: trimesh's memory grows with the batch."""
-        points = np.asarray(points, dtype=float)
+        """Inside test: the winding number of a ray along +x, from exact crossings with the triangles.
+
+        The triangles are binned by their (y, z) boxes, so a point is tested against the few
+        triangles of its bin only; points on a shared edge or vertex count for exactly one of
+        its triangles (a top-left rule), so no crossing counts twice. Chunks of ``CHUNK`` points.
+        """
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
         out = np.zeros(len(points), dtype=bool)
         lo, hi = self.bounds
         box = np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
         for start in range(0, box.size, CHUNK):
             rows = box[start : start + CHUNK]
-            out[rows] = self.mesh.contains(points[rows])
+            out[rows] = self._winding(points[rows]) > 0
         return out
+
+    @cached_property
+    def _bins(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(y, z) bins of the triangles: lower corner, bin size, bins per axis, CSR offsets and triangle ids."""
+        tri = np.asarray(self.mesh.triangles, dtype=float)[:, :, 1:]
+        lo, hi = tri.min(axis=(0, 1)), tri.max(axis=(0, 1))
+        n = max(1, int(np.sqrt(len(tri))))
+        size = np.maximum((hi - lo) / n, 1e-300)
+        first = np.clip(((tri.min(axis=1) - lo) / size).astype(np.int64), 0, n - 1)
+        last = np.clip(((tri.max(axis=1) - lo) / size).astype(np.int64), 0, n - 1)
+        span = last - first + 1
+        count = span[:, 0] * span[:, 1]
+        owner = np.repeat(np.arange(len(tri)), count)
+        local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        by = first[owner, 0] + local // span[owner, 1]
+        bz = first[owner, 1] + local % span[owner, 1]
+        key = by * n + bz
+        order = np.argsort(key, kind="stable")
+        offsets = np.searchsorted(key[order], np.arange(n * n + 1))
+        return lo, size, np.array([n]), offsets, owner[order]
+
+    def _winding(self, points: np.ndarray) -> np.ndarray:
+        """(n,) int: crossings of the ray from each point along +x, leaving (+1) minus entering (-1)."""
+        lo, size, (n,), offsets, ids = self._bins
+        cell = ((points[:, 1:] - lo) / size).astype(np.int64)
+        valid = np.all((cell >= 0) & (cell < n), axis=1)
+        key = np.where(valid, cell[:, 0] * n + cell[:, 1], 0)
+        count = np.where(valid, offsets[key + 1] - offsets[key], 0)
+        point = np.repeat(np.arange(len(points)), count)
+        local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        tri = np.asarray(self.mesh.triangles, dtype=float)[ids[offsets[key[point]] + local]]
+        p = points[point]
+        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+        area = _cross2(b - a, c - a)
+        orient = np.sign(area)
+        inside = np.ones(len(p), dtype=bool)
+        for u, v in ((a, b), (b, c), (c, a)):
+            edge = (v - u) * orient[:, None]  # counter-clockwise in (y, z)
+            e = _cross2(edge, p - u)
+            top_left = (edge[:, 1] < 0) | ((edge[:, 1] == 0) & (edge[:, 2] > 0))
+            inside &= (e > 0) | ((e == 0) & top_left)
+        inside &= area != 0
+        # The crossing's x on the triangle's plane, from the barycentric coordinates in (y, z).
+        safe = np.where(area != 0, area, 1.0)
+        s = _cross2(p - a, c - a) / safe
+        r = _cross2(b - a, p - a) / safe
+        x = a[:, 0] + s * (b[:, 0] - a[:, 0]) + r * (c[:, 0] - a[:, 0])
+        ahead = inside & (x > p[:, 0])
+        sign = np.where(area > 0, 1, -1)  # the normal's x component has the sign of the (y, z) area
+        return np.bincount(point[ahead], weights=sign[ahead], minlength=len(points)).astype(np.int64)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Closest points on the triangles, in chunks of ``CHUNK`` points (bounded memory)."""
@@ -199,6 +255,12 @@ class MeshShape(TargetShape):
 
     def __repr__(self) -> str:
         return f"MeshShape({self.label})"
+
+
+def _cross2(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The (y, z) cross product of (n, 3) vectors: u_y v_z - u_z v_y."""
+    result: np.ndarray = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+    return result
 
 
 def _digest(data: bytes) -> str:

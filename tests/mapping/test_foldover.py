@@ -102,3 +102,65 @@ def test_bad_input_is_refused_with_the_argument_named():
         foldover_free(block, block.vertices * [1, 1, -1], surface)  # mirrored
     with pytest.raises(MappingError, match=r"^template: the reference template"):
         foldover_free(block.with_vertices(block.vertices * [1, 1, 0]), block.vertices, surface)
+
+
+def test_the_gradient_through_a_targets_normals_matches_finite_differences_on_faces_edges_and_corners():
+    # The box target gives normals on its faces and none on its edges and corners: the energy's
+    # gradient takes I - n n^T on the faces and falls back to finite differences elsewhere.
+    from archcad_shapes.analytic import Box
+
+    from archcad.mapping import foldover
+    from archcad.mapping.foldover import _Inside
+    from archcad.target import Transformed
+
+    block = cube_block(3, 3, 3)
+    surface = boundary_vertices(block)
+    target = Transformed(Box([4.5, 4.5, 4.5]), translation=[2.25, 2.25, 2.25])
+    rng = np.random.default_rng(2)
+    vertices = block.vertices * 1.5 + rng.normal(0.0, 0.1, block.vertices.shape)
+    vertices[surface] = target.project(vertices[surface])
+    _, normals = target.project_with_normals(vertices[surface])
+    assert np.isnan(normals).any() and not np.isnan(normals).all()  # both paths are exercised
+    elements = _elements(block, 1.5)
+    moving = np.arange(block.n_vertices)
+    inside = _Inside(target, block)
+    problem = _Problem(
+        elements, vertices, moving, surface, target.project, 1.5, 0.7, inside, target.project_with_normals
+    )
+    problem.eps = 0.3
+    # Sliding variables a little outside, where P is smooth: on the flat faces I - n n^T is exact,
+    # on the edges and corners (outward into their wedges) P is linear and finite differences are.
+    y = vertices.copy()
+    y[surface] += 0.01 * (vertices[surface] - 2.25) / np.linalg.norm(vertices[surface] - 2.25, axis=1)[:, None]
+    z = y.ravel() / 1.5
+    _, gradient = problem(z)
+    assert foldover._ANALYTIC_DERIVATIVE and problem.rough.size  # the edges took finite differences
+    for _ in range(3):
+        direction = rng.normal(size=z.size)
+        h = 1e-7
+        numeric = (problem(z + h * direction)[0] - problem(z - h * direction)[0]) / (2 * h)
+        assert gradient @ direction == pytest.approx(numeric, rel=1e-4)
+
+
+def test_normals_and_finite_differences_untangle_to_the_same_map():
+    from archcad_shapes.analytic import Sphere
+
+    from archcad.mapping import foldover
+    from archcad.target import Transformed
+
+    block = cube_block(3, 3, 3)
+    surface = boundary_vertices(block)
+    target = Transformed(Sphere(2.6), translation=[1.5, 1.5, 1.5])
+    vertices = block.vertices.copy()
+    vertices[surface] = target.project(vertices[surface])
+    results = []
+    for normals in (True, False):
+        foldover._ANALYTIC_DERIVATIVE = normals
+        try:
+            results.append(foldover_free(block, vertices, surface, target.project, inside=target))
+        finally:
+            foldover._ANALYTIC_DERIVATIVE = True
+    for result in results:
+        assert result.inverted == 0 and result.outside == 0
+        np.testing.assert_allclose(result.vertices[surface], target.project(result.vertices[surface]), atol=1e-12)
+    np.testing.assert_allclose(results[0].vertices, results[1].vertices, atol=1e-3)
