@@ -47,7 +47,9 @@ surface: first with a soft penalty ``κ |y - P(y)|² / L²`` (κ = 100, then 100
 the closest-point projection, whose gradient is ``2 (y - P(y))``; ``L`` a cell's
 size), which lets a vertex leave a feature onto which the projection collapses
 several (an apex, an edge); then exactly on it: the vertex is at ``P(y)`` of a free
-``y``, the gradient passes through ``P`` by finite differences and ``|y - P(y)|² / L²``
+``y``, the gradient passes through ``P`` as ``I - n nᵀ`` with the target's normal n at
+``P(y)`` (:meth:`~archcad.target.TargetShape.project_with_normals`; finite differences
+where it gives none: edges, rims, apexes) and ``|y - P(y)|² / L²``
 keeps ``y`` near the surface. The free vertices are then optimised once more with the
 surface held. Every surface vertex ends exactly where ``project`` puts it. A stage that
 a wider one follows gives up after ``PATIENCE`` updates of ε that leave an element
