@@ -1,8 +1,9 @@
 """User-supplied targets: closed triangle meshes (STL, OBJ, PLY) and STEP solids.
 
 trimesh reads the meshes and answers closest-point queries; inside tests count exact
-crossings of a ray with the triangles (:meth:`MeshShape.contains`); a STEP file is read with build123d, its solids are tessellated and then
-treated as a mesh, with the B-rep's exact volume. Both libraries are imported only
+crossings of a ray with the triangles (:meth:`MeshShape.contains`); a STEP file is read
+with build123d, its solids are tessellated and then treated as a mesh, with the B-rep's
+exact volume. Both libraries are imported only
 when such a target is built.
 
 What is checked, in this order; each problem is a :class:`GeometryError` that names the
