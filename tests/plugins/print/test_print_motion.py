@@ -19,6 +19,7 @@ from archcad_print.overlap import RELATIVE_TOLERANCE
 from archcad_print.solids import lay_out
 from archcad_print.thickening import thicken
 
+from archcad.errors import FabricationError
 from archcad.kinds import FabricationJob
 from archcad.pipeline import Pipeline
 
@@ -42,29 +43,38 @@ def test_the_pipeline_checks_the_motion_with_the_fabrications_plate_thickness():
     assert _pipeline(mesh).kinematics_settings().collision_thickness is None  # thin walls
 
 
-def _overlapping_frames(pipeline: Pipeline, kinematics) -> tuple[int, float, int]:
-    """(frames, largest plate overlap volume mm^3, frames with overlap) of the plates along the motion."""
+def _overlapping_frames(pipeline: Pipeline, kinematics, sized_by=None) -> tuple[int, float, int]:
+    """(frames, largest plate overlap volume mm^3, frames with overlap) of the plates along the motion.
+
+    The plates are printed as fabrication sizes them for ``sized_by``'s range (default: ``kinematics``).
+    """
+    sized_by = kinematics if sized_by is None else sized_by
     structure, params = pipeline.structure, pipeline.spec.fabrication.params
     with warnings.catch_warnings():  # a min_fold_angle above the simulated minimum warns (tested below)
         warnings.simplefilter("ignore")
-        layout = lay_out(FabricationJob(structure, ("stl",), pipeline.name, kinematics.hinge_angle_range), params)
+        layout = lay_out(FabricationJob(structure, ("stl",), pipeline.name, sized_by.hinge_angle_range), params)
     printed, sides = printed_fold_angles(structure)
     frames = [frame for t in kinematics.trajectories for frame in t.vertices]
     overlaps = []
     for frame in frames:
-        solids = thicken(
-            structure.with_vertices(frame),
-            params.plate_thickness,
-            params.hinge_thickness_mm,
-            layout.solids.insets,
-            printed,
-            sides,
-            params.hinge_end_gap,
-        )
+        try:
+            solids = thicken(
+                structure.with_vertices(frame),
+                params.plate_thickness,
+                params.hinge_thickness_mm,
+                layout.solids.insets,
+                printed,
+                sides,
+                params.hinge_end_gap,
+            )
+        except FabricationError as error:  # hinge strips of the frame already share volume
+            assert "overlap" in str(error)
+            overlaps.append(np.inf)
+            continue
         total = float(solids.plates.volumes().sum())
         overlaps.append((total - float(union(prism_manifolds(solids.plates)).volume())) / total)
     worst = np.asarray(overlaps)
-    return len(frames), float(worst.max()), int((worst > RELATIVE_TOLERANCE).sum())
+    return len(frames), float(worst.max()), int((worst > RELATIVE_TOLERANCE).sum())  # inf: strips overlap
 
 
 @pytest.mark.slow
@@ -80,15 +90,20 @@ def test_the_examples_motions_keep_the_printed_plates_apart_in_every_frame(name)
 
 
 @pytest.mark.slow
-def test_with_thin_walls_only_the_spheres_plates_overlap_along_its_motion():
+def test_followed_further_the_spheres_paths_stop_on_plates_where_thin_walls_go_on():
     from archcad.kinematics import analyse
 
-    pipeline = Pipeline.from_file(SPECS / "sphere-multijet.yaml", cache_dir=None)
-    thin = analyse(pipeline.structure, replace(pipeline.kinematics_settings(), collision_thickness=None))
-    _, worst, overlapping = _overlapping_frames(pipeline, thin)
-    assert overlapping > 0 and worst > 1e-5  # what the thick check prevents
+    # sphere-multijet followed for 30 steps instead of its 10 (within 10 no plates meet: see above)
+    text = (SPECS / "sphere-multijet.yaml").read_text().replace("max_steps: 10", "max_steps: 30")
+    assert "max_steps: 30" in text
+    pipeline = _pipeline(text)
     thick = pipeline.kinematics
+    thin = analyse(pipeline.structure, replace(pipeline.kinematics_settings(), collision_thickness=None))
     assert thick.collision_stops and all(s.reason.startswith("plates of walls") for s in thick.collision_stops)
+    assert len(thick.trajectories) == len(thin.trajectories)
+    stopped = [(a, b) for a, b in zip(thick.trajectories, thin.trajectories, strict=True) if a.stop_check == "plates"]
+    assert len(stopped) == len(thick.collision_stops)
+    assert all(a.steps < b.steps for a, b in stopped)  # the thin walls go on past the contact
     assert thick.hinge_angle_range[:, 0].min() >= thin.hinge_angle_range[:, 0].min() - 1e-12
 
 
