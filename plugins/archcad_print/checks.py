@@ -235,7 +235,7 @@ def width_scales(walls: np.ndarray, plates: np.ndarray, limit: float) -> np.ndar
     offsets = plates - walls
     a = np.einsum("nik,nijk->nij", inward, walls[:, None, :, :] - walls[:, :, None, :])
     b = np.einsum("nik,nijk->nij", inward, offsets[:, None, :, :] - offsets[:, :, None, :])
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         needed = np.where(a > 1e-12 * np.abs(a).max(initial=1.0), (limit - b) / a, np.inf)
     return np.maximum(needed.min(axis=2).max(axis=1), 1.0)
 

@@ -76,6 +76,11 @@ CAP = (
     "and the untangler's last resort leaves vertices off the surface (up to {distance} of the target's "
     "size; {outside} outside)"
 )
+MESH = (
+    "the capsule's STL has flat facets and no features to place on: the #14 ball's cells with every vertex on "
+    "the boundary end with vertices near, not on, the surface (the untangler's last resort; up to {distance} "
+    "of the size, {outside} vertices outside)"
+)
 CAPS = {"cone": "cone's base", "frustum": "frustum's base", "hyperboloid": "hyperboloid's ends"}
 CAP_FIGURES = {  # largest distance off the surface, points outside (measured, docs/mapping.md)
     ("ot", "cone"): ("2.9 %", "16 vertices"),
@@ -95,11 +100,14 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
         for mapping, target, template in [
             ("ot", "twisted prism", "#14 ball"),
             ("harmonic", "twisted prism", "#14 ball"),
-            ("ot", "union", "#1 2^3"),
             ("harmonic", "union", "#1 2^3"),
             ("ot", "union", "#14 ball"),
             ("harmonic", "union", "#14 ball"),
         ]
+    },
+    **{
+        (mapping, "mesh", "#14 ball"): MESH.format(distance=distance, outside=outside)
+        for mapping, (distance, outside) in {"ot": ("3.1 %", "16"), "harmonic": ("2.6 %", "24")}.items()
     },
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""

@@ -11,7 +11,7 @@ from archcad_print.checks import check_print, corner_pairs, fill_scales, plate_f
 from archcad_print.multijet import MultiJet
 from archcad_print.params import MultiJetParams, SLAParams
 from archcad_print.solids import lay_out
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from print_shapes import cube_block
 
@@ -231,6 +231,7 @@ def _inset_rectangle(a, b, insets, angle):
 
 
 @settings(max_examples=60, deadline=None)
+@example(a=4.0, b=2.5, insets=[0.0, 0.0, 0.0, 0.0], angle=7.2e-103, fill_limit=0.5, width_limit=1.0)
 @given(
     st.floats(1, 20),
     st.floats(1, 20),
