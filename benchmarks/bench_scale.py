@@ -37,7 +37,9 @@ GOALS = "goals (2 cores): 1,000 cells end to end <= 180 s and <= 6 GB; topology 
 
 def spec_text(n: int, n_bc: int, step: bool) -> str:
     radius = 10 * n / 2 * 1.2
-    fabrication = "fabrication: {plugin: multijet}\noutput: {formats: [step]}\n" if step else "fabrication: null\n"
+    # the plates and hinges of specs/large/sphere-1000-multijet.yaml: what fits the sphere's most distorted walls
+    multijet = "{plugin: multijet, params: {plate_thickness: 0.3, hinge_thickness: 0.24, hinge_width: 0.1}}"
+    fabrication = f"fabrication: {multijet}\noutput: {{formats: [step]}}\n" if step else "fabrication: null\n"
     return (
         "version: 1\nname: scale\nseed: 1\n"
         f"template: {{plugin: honeycomb, params: {{number: 22, repeat: [{n}, {n}, {n}], edge: 10}}}}\n"
