@@ -282,34 +282,43 @@ def harmonic_1000() -> None:
     """``harmonic`` on a #22 10^3 block (1,000 cells) onto the twisted prism against baselines of the same run.
 
     Baselines: the same mapping with the projection's derivative by finite differences
-    everywhere (the untangler's path before the targets' normals), and the sphere.
+    everywhere (the untangler's path before the targets' normals), with the L-BFGS memory
+    of 10 steps it had before (``m10``), and the sphere.
     """
     from archcad.mapping import foldover
 
     block = Honeycomb().build(HoneycombParams(number=22, repeat=(10, 10, 10), edge=10), Context())
     print(f"target: {FOLDOVER_TARGET['seconds_1000_cells']:.0f} s on 2 cores (single-threaded: CPU s)")
     print(
-        f"{'target':>14} {'dP':>8} {'wall s':>7} {'cpu s':>7} {'inv':>4} {'min SJ':>7} {'CV':>6} {'bd max':>8} "
+        f"{'target':>14} {'dP':>11} {'wall s':>7} {'cpu s':>7} {'inv':>4} {'min SJ':>7} {'CV':>6} {'bd max':>8} "
         f"{'c out':>5} {'slid':>5} {'L-BFGS':>6}"
     )
     rows = {}
-    for label, normals in (("sphere", True), ("twisted prism", False), ("twisted prism", True)):
+    memory = foldover.LBFGS["maxcor"]
+    runs = (("sphere", True, memory), ("twisted prism", False, memory), ("twisted prism", True, 10))
+    for label, normals, maxcor in (*runs, ("twisted prism", True, memory)):
         foldover._ANALYTIC_DERIVATIVE = normals
+        foldover.LBFGS["maxcor"] = maxcor
         try:
             r = _harmonic_timed(block, TARGETS[label])
         finally:
             foldover._ANALYTIC_DERIVATIVE = True
-        rows[label, normals] = r
+            foldover.LBFGS["maxcor"] = memory
+        rows[label, normals, maxcor] = r
+        method = ("normals" if normals else "FD") + ("" if maxcor == memory else f" m{maxcor}")
         print(
-            f"{label:>14} {'normals' if normals else 'FD':>8} {r['wall']:7.2f} {r['cpu']:7.2f} {r['inverted']:>4} "
+            f"{label:>14} {method:>11} {r['wall']:7.2f} {r['cpu']:7.2f} {r['inverted']:>4} "
             f"{r['min_sj']:7.3f} {r['cv']:6.3f} {r['boundary']:8.1e} {r['centres_out']:>5} {r['slid']:>5} "
             f"{r['iterations']:>6}",
             flush=True,
         )
-    new, old, sphere = rows["twisted prism", True], rows["twisted prism", False], rows["sphere", True]
+    new, old = rows["twisted prism", True, memory], rows["twisted prism", False, memory]
+    short, sphere = rows["twisted prism", True, 10], rows["sphere", True, memory]
     print(
         f"twisted prism, normals / finite differences: cpu x{new['cpu'] / old['cpu']:.2f}, "
         f"L-BFGS iterations {new['iterations']} / {old['iterations']}; "
+        f"L-BFGS memory {memory} / 10: cpu x{new['cpu'] / short['cpu']:.2f}, "
+        f"iterations {new['iterations']} / {short['iterations']}; "
         f"/ sphere: cpu x{new['cpu'] / sphere['cpu']:.1f}; "
         f"cpu / target = {new['cpu'] / FOLDOVER_TARGET['seconds_1000_cells']:.2f}, "
         f"wall / target = {new['wall'] / FOLDOVER_TARGET['seconds_1000_cells']:.2f}"

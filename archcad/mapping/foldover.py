@@ -88,8 +88,9 @@ OUTER_ITERATIONS = 40
 PATIENCE = 3
 """A stage that may be followed by a wider one gives up after this many updates of ε with an
 element still not positive (the held vertices leave no room: sliding must help)."""
-LBFGS = {"maxiter": INNER_ITERATIONS, "maxcor": 10, "gtol": 1e-10, "ftol": 1e-13}
-"""scipy's L-BFGS-B options for one minimisation."""
+LBFGS = {"maxiter": INNER_ITERATIONS, "maxcor": 40, "gtol": 1e-10, "ftol": 1e-13}
+"""scipy's L-BFGS-B options for one minimisation. A memory of 40 steps (scipy's default is
+10) takes the 1,000-cell twisted prism in 409 iterations instead of 606, same result quality."""
 FD_STEP = 1e-7
 """Step of the finite differences of the projection, in units of a cell's size."""
 HOLD = 1.0

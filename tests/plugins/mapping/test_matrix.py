@@ -107,7 +107,7 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     },
     **{
         (mapping, "mesh", "#14 ball"): MESH.format(distance=distance, outside=outside)
-        for mapping, (distance, outside) in {"ot": ("3.1 %", "16"), "harmonic": ("2.6 %", "24")}.items()
+        for mapping, (distance, outside) in {"ot": ("3.1 %", "16")}.items()
     },
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
