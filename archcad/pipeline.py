@@ -234,12 +234,14 @@ class Pipeline:
             if mapped.n_cells != template.n_cells or mapped.n_faces != template.n_faces:
                 raise PluginError(f"mapping plugin {info.name!r} changed the template's cells or faces")
         with self._stage("mapping quality"):
-            from archcad.structure.quality import check_inverted, mapping_quality
+            from archcad.structure.quality import check_inverted, check_on_surface, mapping_quality
 
             quality = mapping_quality(template, mapped, target)
             explicit = section.fail_on_inverted  # None: the mapping plugin's own default
             fail = mapping.fail_on_inverted_default if explicit is None else explicit
             check_inverted(quality, fail=fail, default_of=info.name if explicit is None else None)
+            if mapping.requires_target:  # such a mapping puts the boundary on the target's surface
+                check_on_surface(quality, info.name)
         return replace(result, quality=quality)
 
     @cached_property

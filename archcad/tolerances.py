@@ -20,6 +20,7 @@ __all__ = [
     "DEGENERATE_CORNER",
     "DEGENERATE_EDGE",
     "GRAM_SHIFT",
+    "ON_SURFACE_TOL",
     "OUTSIDE_TOL",
     "RANK_BAND",
     "RANK_TOL",
@@ -64,6 +65,9 @@ ratio (so the test does not depend on the mapping's scale): exactly flat corners
 snapped onto one plane) and round-off count, thin but valid cells (ratios of 1e-3) do not. The
 foldover-free untangler holds every tetrahedron's ``det J`` above it (relative to the element's own
 reference volume)."""
+ON_SURFACE_TOL = 1e-6
+"""Relative to the template's size: a boundary vertex farther than this from the target's surface
+is off it (a mapping that must put the boundary on the surface is warned about it)."""
 OUTSIDE_TOL = 1e-9
 """Relative to the template's size: a vertex this far outside the target still counts as on it."""
 SIDE_TOL = 1e-9

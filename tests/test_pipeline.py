@@ -286,3 +286,30 @@ def test_harmonic_fails_on_inverted_cells_by_default_and_ot_warns():
     assert registry.get("mapping", "harmonic").plugin.fail_on_inverted_default is True
     assert registry.get("mapping", "ot").plugin.fail_on_inverted_default is False
     assert registry.get("mapping", "identity").plugin.fail_on_inverted_default is False
+
+
+def test_a_mapping_that_leaves_the_boundary_off_its_target_s_surface_is_warned_about():
+    from archcad.kinds import Mapping, PluginParams
+
+    class Shrinking(Mapping):
+        name = "shrinking"
+        description = "Moves the vertices 10 % towards their centroid: the boundary leaves the surface."
+        Params = PluginParams
+
+        def map(self, template, target, params, context):
+            v = template.vertices
+            return MappingResult(template.with_vertices(v.mean(axis=0) + 0.9 * (v - v.mean(axis=0))), {})
+
+    class Local:
+        @archcad.hookimpl
+        def archcad_register_mappings(self, register):
+            register(Shrinking())
+
+    spec = SPEC + "target: {shape: box, params: {size: [10, 5, 5]}}\nmapping: {plugin: shrinking}\n"
+    design = archcad.Pipeline.from_text(spec, archcad.Registry(plugins=[Local()]))
+    assert design.mapping.quality.boundary_off_surface == 12 and design.mapping.quality.shell_cells == 2
+    assert any("'shrinking' mapping left 12 of 12 boundary vertices off" in text for text in design.warnings)
+    # identity, which does not map onto the target, is not warned about it
+    plain = archcad.Pipeline.from_text(SPEC + "target: {shape: box, params: {size: [10, 5, 5]}}\n")
+    _ = plain.mapping
+    assert not any("off the target's surface" in text for text in plain.warnings)

@@ -39,7 +39,14 @@ the cells: 0 when the mapping scales every cell alike (what a uniform-density
 transport aims at).
 
 **Fit.** Distances of the boundary vertices (vertices of boundary faces) to the
-target's surface, and how many vertices and cell centres lie outside the target.
+target's surface, how many are farther from it than
+:data:`~archcad.tolerances.ON_SURFACE_TOL` of the template's size
+(``boundary_off_surface``), and how many vertices and cell centres lie outside the target.
+
+**Shell cells.** ``shell_cells`` counts the cells with every vertex on the template's
+boundary (:attr:`archcad.structure.Template.shell_cells`): a map with its boundary on
+the target's surface lays such a cell flat on any flat face of the target, so they
+tell why a mapping could not keep every boundary vertex on the surface.
 """
 
 from __future__ import annotations
@@ -55,11 +62,12 @@ from archcad.errors import ArchcadWarning, MappingError, TemplateError
 from archcad.structure.geometry import cell_volumes
 from archcad.structure.template import Template
 from archcad.target import TargetShape
-from archcad.tolerances import DEGENERATE_CORNER, OUTSIDE_TOL
+from archcad.tolerances import DEGENERATE_CORNER, ON_SURFACE_TOL, OUTSIDE_TOL
 
 __all__ = [
     "MappingQuality",
     "check_inverted",
+    "check_on_surface",
     "corner_volumes",
     "degenerate_cells",
     "fan_volumes",
@@ -166,10 +174,14 @@ class MappingQuality:
     volume_ratio_min: float | None = None
     volume_ratio_max: float | None = None
     """Extreme volume ratios, relative to the mean."""
+    shell_cells: int = 0
+    """Cells with every vertex on the template's boundary (see the module docstring)."""
     boundary_vertices: int | None = None
     boundary_distance_mean: float | None = None
     boundary_distance_max: float | None = None
     """Distances of the boundary vertices to the target's surface (mm)."""
+    boundary_off_surface: int | None = None
+    """Boundary vertices farther than ON_SURFACE_TOL of the template's size from the surface."""
     vertices_outside: int | None = None
     cell_centres_outside: int | None = None
 
@@ -195,7 +207,14 @@ class MappingQuality:
 
 
 _TARGET_FIELDS = frozenset(
-    ("boundary_vertices", "boundary_distance_mean", "boundary_distance_max", "vertices_outside", "cell_centres_outside")
+    (
+        "boundary_vertices",
+        "boundary_distance_mean",
+        "boundary_distance_max",
+        "boundary_off_surface",
+        "vertices_outside",
+        "cell_centres_outside",
+    )
 )
 
 
@@ -228,6 +247,7 @@ def mapping_quality(reference: Template, mapped: Template, target: TargetShape |
         "volume_cv": _float(np.nanstd(scaled)),
         "volume_ratio_min": _float(np.nanmin(scaled)),
         "volume_ratio_max": _float(np.nanmax(scaled)),
+        "shell_cells": int(np.count_nonzero(reference.shell_cells)),
     }
     if target is not None:
         boundary = np.unique(mapped.face_vertices[np.repeat(mapped.boundary_faces, mapped.face_sizes)])
@@ -241,6 +261,7 @@ def mapping_quality(reference: Template, mapped: Template, target: TargetShape |
                 "boundary_vertices": int(boundary.size),
                 "boundary_distance_mean": _float(dist.mean()) if dist.size else 0.0,
                 "boundary_distance_max": _float(dist.max()) if dist.size else 0.0,
+                "boundary_off_surface": int(np.count_nonzero(dist > ON_SURFACE_TOL * size)),
                 "vertices_outside": int(outside.sum()),
                 "cell_centres_outside": int(centres_out.sum()),
             }
@@ -268,6 +289,30 @@ def check_inverted(
         why = f" (the default of the {default_of!r} mapping; set it to false to only warn)" if default_of else ""
         raise MappingError(f"{key} is true{why} and {message}")
     warnings.warn(f"{message} (set {key}: true to make this an error)", ArchcadWarning, stacklevel=2)
+
+
+def check_on_surface(quality: MappingQuality, mapping: str) -> None:
+    """Warn when ``mapping``, which maps onto a target, left boundary vertices off its surface.
+
+    With shell cells in the template the warning says why that can be unavoidable and
+    what to do about it (leave them out of the template).
+    """
+    off = quality.boundary_off_surface
+    if not off:
+        return
+    message = (
+        f"the {mapping!r} mapping left {off} of {quality.boundary_vertices} boundary vertices off the "
+        f"target's surface (up to {quality.boundary_distance_max:.3g} mm)"
+    )
+    if quality.shell_cells:
+        message += (
+            f"; the template has {quality.shell_cells} shell cells (every vertex on its boundary), which lie "
+            "flat wherever all their vertices reach one flat face of the target, so the mapping kept them "
+            "valid off the surface: leave them out (honeycomb template: shell_cells: drop) or take a finer template"
+        )
+    else:
+        message += "; try another mapping or a template that fits the target better"
+    warnings.warn(message, ArchcadWarning, stacklevel=2)
 
 
 def _float(value: SupportsFloat) -> float | None:

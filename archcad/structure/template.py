@@ -284,6 +284,21 @@ class Template:
         return _frozen(mask)
 
     @cached_property
+    def shell_cells(self) -> IntArray:
+        """(n_c,) bool: cells with every vertex on a boundary face (no vertex inside the template).
+
+        A mapping puts every vertex of such a cell onto the target's surface, so on a flat
+        face of the target the cell is flat: it can only straddle an edge or lie where the
+        surface is curved. The corner tetrahedra of a block of #1 and the cells that stick
+        out of a coarse ball region are shell cells; the cells of a block of cubes are not.
+        """
+        on_boundary = np.zeros(self.n_vertices, dtype=bool)
+        on_boundary[self.face_vertices[np.repeat(self.boundary_faces, self.face_sizes)]] = True
+        corner_cell = self.face_cell[self.corner_face]
+        inside = np.bincount(corner_cell, weights=~on_boundary[self.face_vertices], minlength=self.n_cells)
+        return _frozen(inside == 0)
+
+    @cached_property
     def interior_face_pairs(self) -> IntArray:
         """(n_e, 2) int: each interior face once as (face of lower cell, its twin), sorted."""
         f = np.flatnonzero((self.face_twin >= 0) & (np.arange(self.n_faces) < self.face_twin))

@@ -107,3 +107,26 @@ def test_the_quality_report_reads_back_with_its_new_fields():
     doc = json.loads(json.dumps(q.to_json()))
     assert {"min_fan_ratio", "min_scaled_jacobian"} <= set(doc)
     assert type(q).from_json(doc) == q
+
+
+def test_boundary_vertices_off_the_surface_are_counted_and_warned_about_with_shell_cells_named():
+    from archcad_shapes.analytic import Box
+
+    from archcad.structure.quality import check_on_surface
+
+    t = cube_template()  # one cube: every vertex on the boundary, a shell cell
+    on = mapping_quality(t, t.with_vertices(t.vertices - 0.5), Box([1, 1, 1]))
+    assert on.shell_cells == 1 and on.boundary_off_surface == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_on_surface(on, "ot")  # nothing off the surface: no warning
+    moved = t.vertices - 0.5
+    moved[7] *= 0.9  # one corner 0.05 inside the unit box, off its surface
+    off = mapping_quality(t, t.with_vertices(moved), Box([1, 1, 1]))
+    assert off.boundary_off_surface == 1
+    assert off.boundary_distance_max == pytest.approx(0.05)
+    with pytest.warns(
+        ArchcadWarning, match=r"'ot' mapping left 1 of 8 boundary vertices .*1 shell cells.*shell_cells: drop"
+    ):
+        check_on_surface(off, "ot")
+    assert type(off).from_json(json.loads(json.dumps(off.to_json()))) == off

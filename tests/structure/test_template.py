@@ -83,3 +83,12 @@ def test_arrays_are_read_only(cubes):
     t = cubes(1, 1, 1)
     with pytest.raises(ValueError):
         t.vertices[0, 0] = 5.0
+
+
+@pytest.mark.parametrize(("shape", "shells"), [((2, 2, 2), 0), ((3, 1, 1), 3), ((3, 3, 1), 9), ((3, 3, 3), 0)])
+def test_shell_cells_are_those_with_no_vertex_inside_the_template(cubes, shape, shells):
+    t = cubes(*shape)
+    on_boundary = set(t.face_vertices[np.repeat(t.boundary_faces, t.face_sizes)].tolist())
+    brute = [all(int(v) in on_boundary for v in t.cell_vertex_ids(c)) for c in range(t.n_cells)]
+    assert t.shell_cells.tolist() == brute
+    assert int(t.shell_cells.sum()) == shells
