@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
@@ -76,6 +77,13 @@ class HoneycombParams(PluginParams):
     ball: BallParams | None = Field(None, description="Keep the cells whose centre lies in this ball.")
     ring: RingParams | None = Field(None, description="Keep the cells whose centre lies in this ring (genus 1).")
     edge: float = Field(10.0, gt=0, description="Edge length (mm).")
+    shell_cells: Literal["keep", "drop"] = Field(
+        "keep",
+        description=(
+            "'drop' leaves out the cells with every vertex on the template's boundary, which a mapping "
+            "would lay flat on any flat face of its target (docs/mapping.md)."
+        ),
+    )
     max_cells: int = Field(1000, ge=1, validate_default=True, description="Refuse templates with more cells than this.")
 
     @field_validator("number")
@@ -160,7 +168,31 @@ def build_template(params: HoneycombParams, key: Callable[[str], str] = _spec_ke
         raise TemplateError(
             f"{key('max_cells')}: {what}, more than max_cells = {params.max_cells}; take fewer cells or raise max_cells"
         )
-    return assemble(unit, cells, offsets, params.edge, label)
+    template = assemble(unit, cells, offsets, params.edge, label)
+    if params.shell_cells == "keep":
+        return template
+    return _without_shell_cells(template, unit, cells, offsets, params.edge, key)
+
+
+def _without_shell_cells(
+    template: Template, unit: Unit, cells: np.ndarray, offsets: np.ndarray, edge: float, key: Callable[[str], str]
+) -> Template:
+    """``template`` without its shell cells (:attr:`Template.shell_cells`), in one pass.
+
+    One pass suffices: every cell around a vertex inside the template has that vertex,
+    so none of them is a shell cell, none is dropped, and the vertex stays inside; the
+    kept cells keep their inner vertices and none becomes a shell cell.
+    """
+    keep = ~np.asarray(template.shell_cells)
+    if not keep.any():
+        raise TemplateError(
+            f"{key('shell_cells')}: every one of the {template.n_cells} cells has all its vertices on the "
+            "template's boundary, so 'drop' would leave nothing; take a larger region or keep them"
+        )
+    if keep.all():
+        return template
+    label = f"{template.name}, {int((~keep).sum())} shell cells dropped"
+    return assemble(unit, cells[keep], offsets[keep], edge, label)
 
 
 def _region_cells(

@@ -226,3 +226,24 @@ def test_importing_the_plugin_does_not_import_matplotlib():
         "assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_shell_cells_drop_leaves_out_the_cells_with_no_vertex_inside_in_one_pass():
+    kept = build(number=14, ball={"radius": 20.0})
+    dropped = build(number=14, ball={"radius": 20.0}, shell_cells="drop")
+    assert int(kept.shell_cells.sum()) == 10 and kept.n_cells == 49
+    assert dropped.n_cells == 39 and not dropped.shell_cells.any()
+    assert "10 shell cells dropped" in dropped.name
+    # the kept cells, in their order and place
+    keep = ~np.asarray(kept.shell_cells)
+    np.testing.assert_allclose(dropped.cell_centres, kept.cell_centres[keep])
+    # no shell cells at all: the same template
+    block = build(number=22, repeat=(3, 3, 3), shell_cells="drop")
+    assert block.n_cells == 27 and block.name == build(number=22, repeat=(3, 3, 3)).name
+
+
+def test_shell_cells_drop_of_a_region_made_only_of_shell_cells_is_an_error():
+    with pytest.raises(TemplateError, match=r"template\.params\.shell_cells: every one of the 9 cells"):
+        build_template(
+            HoneycombParams(number=1, ball={"radius": 8.0}, shell_cells="drop"), key=lambda k: f"template.params.{k}"
+        )

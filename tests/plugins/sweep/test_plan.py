@@ -103,7 +103,7 @@ def test_axis_with_an_unknown_key_fails_at_the_axis(tmp_path, registry):
         load_sweep(path, registry)
     assert str(info.value) == (
         f"{path}:9:3: template.params.numbr: unknown key 'numbr'; did you mean 'number'? "
-        "(allowed: number, name, repeat, box, ball, ring, edge, max_cells) (axis template.params.numbr)"
+        "(allowed: number, name, repeat, box, ball, ring, edge, shell_cells, max_cells) (axis template.params.numbr)"
     )
 
 
