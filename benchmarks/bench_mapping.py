@@ -11,9 +11,10 @@ linear solve with 10 rounds of reweighting), measured in the same run, and ratio
 the new harmonic to the old. Then ``harmonic`` on a 10^3 block (1,000 cells) onto the
 sphere and the cone against a target of 10 s.
 
-``python benchmarks/bench_mapping.py matrix [target ...]``: the test matrix
+``python benchmarks/bench_mapping.py matrix [target or template ...]``: the test matrix
 (tests/plugins/mapping/test_matrix.py): every named target, a union and a mesh file
-x #22 blocks of 3^3, 4^3, 5^3, #1 2^3 and a #14 ball (rings for the torus) x ``ot`` and
+x #22 blocks of 3^3, 4^3, 5^3, #1 2^3 and a #14 ball with and without its shell cells
+(rings for the torus) x ``ot`` and
 ``harmonic``: inverted cells, minimum scaled Jacobian, volume CV, largest boundary
 distance (relative to the target's size), cell centres and vertices outside, seconds.
 
@@ -239,7 +240,8 @@ def _ring(number: int, across: int) -> HoneycombParams:
 
 
 def matrix_templates(torus: bool) -> dict[str, HoneycombParams]:
-    """The templates of the matrix: #22 blocks of 3^3, 4^3, 5^3, #1 2^3 and a #14 ball (rings for the torus)."""
+    """The templates of the matrix: #22 blocks of 3^3, 4^3, 5^3, #1 2^3 and a #14 ball, with and without
+    its shell cells (rings for the torus)."""
     if torus:
         return {
             "#22 ring 2": _ring(22, 2),
@@ -254,6 +256,7 @@ def matrix_templates(torus: bool) -> dict[str, HoneycombParams]:
         "#22 5^3": HoneycombParams(number=22, repeat=(5, 5, 5), edge=10),
         "#1 2^3": HoneycombParams(number=1, repeat=(2, 2, 2), edge=10),
         "#14 ball": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10),
+        "#14 ball, no shell cells": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10, shell_cells="drop"),
     }
 
 
@@ -326,19 +329,30 @@ def harmonic_1000() -> None:
 
 
 def matrix(names: list[str]) -> None:
-    """Every matrix target x template x {ot, harmonic}: the figures the matrix test asserts, and seconds."""
+    """Every matrix target x template x {ot, harmonic}: the figures the matrix test asserts, and seconds.
+
+    ``names`` keeps the targets and the templates named (all of either kind when it names none).
+    """
+    all_templates = {*matrix_templates(False), *matrix_templates(True)}
+    targets = [name for name in names if name in MATRIX_TARGETS]
+    templates = [name for name in names if name in all_templates]
+    unknown = set(names) - set(targets) - set(templates)
+    if unknown:
+        raise SystemExit(f"unknown targets or templates: {sorted(unknown)}; targets {list(MATRIX_TARGETS)}")
     header = (
-        f"{'target':>13} {'template':>11} {'cells':>5} {'mapping':>8} {'inv':>4} {'min SJ':>7} {'CV':>6} "
+        f"{'target':>13} {'template':>24} {'cells':>5} {'mapping':>8} {'inv':>4} {'min SJ':>7} {'CV':>6} "
         f"{'bd max':>8} {'c out':>5} {'v out':>5} {'s':>6}"
     )
     print(header)
     for label, make in MATRIX_TARGETS.items():
-        if names and label not in names:
+        if targets and label not in targets:
             continue
         target = make()
         lo, hi = target.bounds
         size = float(np.max(hi - lo))
         for template_label, params in matrix_templates(label == "torus").items():
+            if templates and template_label not in templates:
+                continue
             block = Honeycomb().build(params, Context())
             for name in ("ot", "harmonic"):
                 wall = time.perf_counter()
@@ -346,7 +360,7 @@ def matrix(names: list[str]) -> None:
                 wall = time.perf_counter() - wall
                 q = mapping_quality(block, mapped, target)
                 print(
-                    f"{label:>13} {template_label:>11} {block.n_cells:>5} {name:>8} {q.inverted_cells:>4} "
+                    f"{label:>13} {template_label:>24} {block.n_cells:>5} {name:>8} {q.inverted_cells:>4} "
                     f"{q.min_scaled_jacobian:>7.3f} {q.volume_cv:>6.3f} {q.boundary_distance_max / size:>8.1e} "
                     f"{q.cell_centres_outside:>5} {q.vertices_outside:>5} {wall:>6.2f}",
                     flush=True,

@@ -2,7 +2,8 @@
 
 Targets: the paper's named shapes (sphere, ellipsoid, cone, frustum, hyperboloid,
 twisted prism, torus), a box-and-sphere union and a mesh file, about 30 mm across.
-Templates: #22 blocks of 3^3, 4^3 and 5^3 cubes, #1 2^3 and a #14 ball; for the
+Templates: #22 blocks of 3^3, 4^3 and 5^3 cubes, #1 2^3 and a #14 ball, with and without its
+shell cells (every vertex on the boundary: ``shell_cells: drop``); for the
 torus (genus 1) rings of #22 with 2, 3 and 4 cells across the tube and rings of #1
 and #14. Every mapped template must have no inverted or flat cell, its boundary
 vertices on the surface within 1e-6 of the target's size and no vertex or cell
@@ -51,6 +52,7 @@ BLOCKS = {
     "#22 5^3": HoneycombParams(number=22, repeat=(5, 5, 5), edge=10),
     "#1 2^3": HoneycombParams(number=1, repeat=(2, 2, 2), edge=10),
     "#14 ball": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10),
+    "#14 ball, no shell cells": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10, shell_cells="drop"),
 }
 RINGS = {
     "#22 ring 2": _ring(22, 2),
@@ -61,54 +63,42 @@ RINGS = {
 }
 FAST = {
     ("harmonic", target, "#22 3^3") for target in ("sphere", "ellipsoid", "cone", "frustum", "hyperboloid", "union")
-} | {("harmonic", "torus", "#22 ring 2"), ("harmonic", "sphere", "#1 2^3"), ("harmonic", "hyperboloid", "#1 2^3")}
-RIM = (
-    "cells with every vertex on the boundary (the corner tetrahedra of #1 2^3, the prisms on the #14 ball's "
-    "surface) meet the {target}, of which the target describes no sharp features (features() is None), so the "
-    "boundary takes the closest points: the untangler's sliding finds no place on the surface that keeps all "
-    "their corners positive, and its last resort leaves a few vertices near, not on, the surface"
-)
-RIMS = {"twisted prism": "twisted prism's edges", "union": "union's box and the seam of its parts"}
-CAP = (
-    "the #14 ball has cells with every vertex on the boundary that the closest points put wholly onto the "
-    "{cap}: the feature-aware placement moves one vertex of each off the cap, but the vertex next to the side "
-    "can lie across the cap from the rim (3.6 mm off the axis, moved to the rim, for harmonic on the cone), "
-    "and the untangler's last resort leaves vertices off the surface (up to {distance} of the target's "
-    "size; {outside} outside)"
-)
-MESH = (
-    "the capsule's STL has flat facets and no features to place on: the #14 ball's cells with every vertex on "
-    "the boundary end with vertices near, not on, the surface (the untangler's last resort; up to {distance} "
-    "of the size, {outside} vertices outside)"
-)
-CAPS = {"cone": "cone's base", "frustum": "frustum's base", "hyperboloid": "hyperboloid's ends"}
-CAP_FIGURES = {  # largest distance off the surface, points outside (measured, docs/mapping.md)
-    ("ot", "cone"): ("2.9 %", "16 vertices"),
-    ("ot", "frustum"): ("3.4 %", "1 cell centre and 4 vertices"),
-    ("ot", "hyperboloid"): ("3.8 %", "8 cell centres and 8 vertices"),
-    ("harmonic", "cone"): ("2.9 %", "8 vertices"),
-    ("harmonic", "frustum"): ("2.1 %", "3 vertices"),
-    ("harmonic", "hyperboloid"): ("1.9 %", "8 cell centres and 8 vertices"),
+} | {
+    ("harmonic", "torus", "#22 ring 2"),
+    ("harmonic", "sphere", "#1 2^3"),
+    ("harmonic", "hyperboloid", "#1 2^3"),
+    ("harmonic", "cone", "#14 ball, no shell cells"),
+    ("harmonic", "union", "#14 ball, no shell cells"),
 }
+SHELL = (
+    "the #14 ball of radius 20 mm has 10 shell cells (every vertex on its boundary: the cubes at its poles and "
+    "the cells that stick out at its equator); a map with the boundary on the surface lays such a cell flat "
+    "wherever all its vertices reach one flat face ({faces}), so the untangler keeps them valid by leaving "
+    "vertices near, not on, the surface; the same ball without them (shell_cells: drop) meets every assertion"
+)
+FACES = {
+    "cone": "the cone's base",
+    "frustum": "the frustum's ends",
+    "hyperboloid": "the hyperboloid's ends",
+    "twisted prism": "the prism's ends and its almost flat sides",
+    "union": "the box's faces",
+    "mesh": "the capsule's STL facets, for ot",
+}
+RIM = (
+    "the corner tetrahedra of #1 2^3 are shell cells (every vertex on the boundary) and meet the union's box and "
+    "the seam of its parts, of which the target describes no sharp features (features() is None), so the "
+    "boundary takes the closest points: the untangler's sliding finds no place on the surface that keeps all "
+    "their corners positive, and its last resort leaves a few vertices near, not on, the surface (also without "
+    "the shell cells, 1e-3 of the size)"
+)
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     **{
-        (mapping, target, "#14 ball"): CAP.format(cap=CAPS[target], distance=distance, outside=outside)
-        for (mapping, target), (distance, outside) in CAP_FIGURES.items()
+        (mapping, target, "#14 ball"): SHELL.format(faces=faces)
+        for target, faces in FACES.items()
+        for mapping in ("ot", "harmonic")
+        if (mapping, target) != ("harmonic", "mesh")
     },
-    **{
-        (mapping, target, template): RIM.format(target=RIMS[target])
-        for mapping, target, template in [
-            ("ot", "twisted prism", "#14 ball"),
-            ("harmonic", "twisted prism", "#14 ball"),
-            ("harmonic", "union", "#1 2^3"),
-            ("ot", "union", "#14 ball"),
-            ("harmonic", "union", "#14 ball"),
-        ]
-    },
-    **{
-        (mapping, "mesh", "#14 ball"): MESH.format(distance=distance, outside=outside)
-        for mapping, (distance, outside) in {"ot": ("3.1 %", "16")}.items()
-    },
+    ("harmonic", "union", "#1 2^3"): RIM,
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
 
