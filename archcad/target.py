@@ -220,6 +220,91 @@ class PlanarShape(TargetShape):
         """Bottom and top of the extrusion (mm)."""
 
 
+SEAM_ITERATIONS = 30
+"""Newton steps of :func:`_seam_points` at most (it converges in a handful where both normals are given)."""
+SEAM_ALTERNATIONS = 4
+"""Rounds of alternating projections onto the two surfaces that start :func:`_seam_points`."""
+SEAM_TOL = 1e-12
+"""Relative to the shape's size: a seam point is on both surfaces when both distances are below it."""
+SEAM_TANGENT_TOL = 1e-8
+"""Relative to the shape's size: a seam point is the closest when the step along the seam is below it
+(normals by finite differences are accurate to about 1e-9)."""
+
+
+def _distances_and_normals(shape: TargetShape, points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distances (n,) and their gradients (n, 3): the outward normal at the closest point.
+
+    From the shape's closed-form normals where it gives them, otherwise (and at its edges,
+    where they are NaN) by central differences of the signed distance.
+    """
+    distance = shape.signed_distance(points)
+    _, normals = shape.project_with_normals(points)
+    if normals is None:
+        normals = np.full(points.shape, np.nan)
+    missing = np.flatnonzero(~np.isfinite(normals).all(axis=1))
+    if missing.size:
+        h = 1e-7 * size
+        steps = np.eye(3) * h
+        probes = (points[missing, None, :] + np.concatenate([steps, -steps])[None]).reshape(-1, 3)
+        values = shape.signed_distance(probes).reshape(-1, 6)
+        normals[missing] = (values[:, :3] - values[:, 3:]) / (2 * h)
+    return distance, normals
+
+
+def _seam_points(first: TargetShape, second: TargetShape, points: np.ndarray, size: float) -> np.ndarray:
+    """(n, 3): the closest point to each point of the curve where both shapes' surfaces meet; NaN where none is found.
+
+    Newton's method on ``min |y - p|^2`` subject to both signed distances being 0: each step
+    is the least correction that zeroes both (linearised) distances plus the step towards
+    ``p`` along the seam's tangent (the part of ``p - y`` normal to both gradients). It
+    starts near the seam, from a few rounds of alternating projections onto the two surfaces
+    from ``p`` (far from both surfaces a signed distance is too far from linear for Newton).
+    Surfaces that touch tangentially (parallel normals) have no seam there.
+    """
+    y = first.project(points)
+    for _ in range(SEAM_ALTERNATIONS):
+        y = first.project(second.project(y))
+    done = np.zeros(len(points), dtype=bool)
+    failed = np.zeros(len(points), dtype=bool)
+    for _ in range(SEAM_ITERATIONS):
+        active = np.flatnonzero(~done & ~failed)
+        if active.size == 0:
+            break
+        ya, pa = y[active], points[active]
+        fa, na = _distances_and_normals(first, ya, size)
+        fb, nb = _distances_and_normals(second, ya, size)
+        cross = np.einsum("ij,ij->i", na, nb)
+        aa, bb = np.einsum("ij,ij->i", na, na), np.einsum("ij,ij->i", nb, nb)
+        det = aa * bb - cross**2
+        apart = det > 1e-8 * aa * bb
+        failed[active[~apart]] = True
+        det = np.where(apart, det, 1.0)
+        # G^-1 for G = [[aa, cross], [cross, bb]] applied to (fa, fb): the least correction's weights
+        la, lb = (bb * fa - cross * fb) / det, (aa * fb - cross * fa) / det
+        correction = la[:, None] * na + lb[:, None] * nb
+        r = pa - ya
+        ra, rb = np.einsum("ij,ij->i", na, r), np.einsum("ij,ij->i", nb, r)
+        ma, mb = (bb * ra - cross * rb) / det, (aa * rb - cross * ra) / det
+        tangent = r - ma[:, None] * na - mb[:, None] * nb
+        step = tangent - correction
+        length = np.linalg.norm(step, axis=1)
+        limit = 0.25 * size
+        step *= np.minimum(1.0, limit / np.maximum(length, 1e-300))[:, None]
+        y[active] = ya + np.where(apart[:, None], step, 0.0)
+        tol = min(SEAM_TOL * size, 0.1 * SIDE_TOL)
+        on_both = (np.abs(fa) <= tol) & (np.abs(fb) <= tol)
+        converged = on_both & (np.linalg.norm(tangent, axis=1) <= SEAM_TANGENT_TOL * size) & apart
+        done[active[converged]] = True
+    out = np.full(points.shape, np.nan)
+    final = np.flatnonzero(done)
+    if final.size:
+        near = (np.abs(first.signed_distance(y[final])) <= SIDE_TOL) & (
+            np.abs(second.signed_distance(y[final])) <= SIDE_TOL
+        )
+        out[final[near]] = y[final[near]]
+    return out
+
+
 def _boxes_overlap(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.all(a[0] < b[1]) and np.all(b[0] < a[1]))
 
@@ -241,16 +326,44 @@ class _Combination(TargetShape):
         self.shapes = tuple(shapes)
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        """Closest point among the parts' surface points that lie on this shape's surface."""
+        """Closest point of this shape's surface: a part's closest point or a seam's.
+
+        Each part's closest point counts where it lies on the combined surface. Where one
+        of them does not (it lies inside another part of a union, say), the closest point
+        may lie on a seam, the curve where two parts' surfaces meet: the closest point of
+        every seam (:func:`_seam_points`) is a candidate too, and the nearest valid
+        candidate wins.
+        """
         points = as_points(points)
         best = np.full(points.shape, np.nan)
         best_d = np.full(points.shape[0], np.inf)
+        rejected = np.zeros(points.shape[0], dtype=bool)
+        part_d = []
         for shape in self.shapes:
             candidate = shape.project(points)
             on_surface = self._on_surface(candidate, exclude=shape)
+            rejected |= ~on_surface
             d = np.linalg.norm(candidate - points, axis=1)
+            part_d.append(d)
             better = on_surface & (d < best_d)
             best[better], best_d[better] = candidate[better], d[better]
+        if rejected.any():
+            size = float(np.max(np.ptp(self.bounds, axis=0)))
+            for i, first in enumerate(self.shapes):
+                for j in range(i + 1, len(self.shapes)):
+                    second = self.shapes[j]
+                    if not _boxes_overlap(first.bounds, second.bounds):
+                        continue  # no seam between parts apart
+                    # a seam point lies on both parts' surfaces: it is no nearer than either part's closest point
+                    rows = np.flatnonzero(rejected & (np.maximum(part_d[i], part_d[j]) < best_d))
+                    if rows.size == 0:
+                        continue
+                    seam = _seam_points(first, second, points[rows], size)
+                    valid = np.isfinite(seam[:, 0])
+                    valid[valid] = self._on_surface(seam[valid], exclude=first)
+                    d = np.linalg.norm(seam - points[rows], axis=1)
+                    better = valid & (d < best_d[rows])
+                    best[rows[better]], best_d[rows[better]] = seam[better], d[better]
         if np.isnan(best).any():
             # Fall back to the nearest part surface point (a seam the parts do not bound).
             missing = np.isnan(best[:, 0])

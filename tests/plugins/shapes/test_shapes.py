@@ -135,3 +135,38 @@ def test_twisted_prism_projection_of_far_points_is_the_closest():
     brute = np.array([np.linalg.norm(cloud - p, axis=1).min() for p in points])
     assert np.all(d <= brute + 1e-9)
     assert np.allclose(prism.project(prism.project(points)), prism.project(points), atol=1e-9)
+
+
+def test_the_projection_onto_a_union_is_the_closest_point_of_its_surface_seams_included():
+    # The box-and-sphere of the mapping matrix: the sphere bulges out of the box's end and
+    # sides. A point near the end face inside both has neither part's closest point on the
+    # union's surface (the box's lies inside the sphere, the sphere's inside the box): its
+    # closest point lies on the seam where the two surfaces meet, or elsewhere on a part.
+    box, ball = A.Box([30, 15, 15]), Transformed(A.Sphere(10), translation=[15, 0, 0])
+    union = Union([box, ball])
+    rng = np.random.default_rng(5)
+    u, w = (g.ravel() for g in np.meshgrid(np.linspace(0, 1, 400), np.linspace(0, 1, 400)))
+    sphere = np.column_stack([np.cos(2 * np.pi * u) * np.sin(np.pi * w), np.sin(2 * np.pi * u) * np.sin(np.pi * w)])
+    sphere = np.column_stack([sphere, np.cos(np.pi * w)])
+    cloud = [np.array([15.0, 0.0, 0.0]) + 10 * sphere]
+    for axis in range(3):
+        for side in (-1, 1):
+            face = rng.uniform(-0.5, 0.5, (60_000, 3)) * [30, 15, 15]
+            face[:, axis] = side * [15, 7.5, 7.5][axis]
+            cloud.append(face)
+    cloud = np.vstack(cloud)
+    cloud = cloud[np.abs(union.signed_distance(cloud)) <= 1e-9]  # the union's surface, densely
+    # points within 1.5 mm of the surface near the seam, and one on the end face inside the sphere
+    near = cloud[np.abs(cloud[:, 0] - 15) < 8]
+    points = near[rng.choice(len(near), 400)] + rng.uniform(-1.5, 1.5, (400, 3))
+    points = np.vstack([points, [[14.9, 2.7, -2.4], [15.0, 2.7, -2.4]]])
+    projected = union.project(points)
+    d_box, d_ball = box.signed_distance(projected), ball.signed_distance(projected)
+    on_box, on_ball = np.abs(d_box) <= 1e-9, np.abs(d_ball) <= 1e-9
+    assert np.all((on_box & (d_ball >= -1e-9)) | (on_ball & (d_box >= -1e-9)))  # on the union's surface
+    d = np.linalg.norm(projected - points, axis=1)
+    brute = np.array([np.linalg.norm(cloud - p, axis=1).min() for p in points])
+    assert np.all(d[:-2] <= brute[:-2] + 1e-9)  # never farther than the nearest point of the dense surface
+    # 6.4 mm deep the seam's distance has several local minima: one of them, within 0.1 %
+    assert np.all(d[-2:] <= 1.001 * brute[-2:])
+    assert np.allclose(union.project(projected), projected, atol=1e-9)
