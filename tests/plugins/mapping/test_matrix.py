@@ -84,13 +84,6 @@ FACES = {
     "union": "the box's faces",
     "mesh": "the capsule's STL facets, for ot",
 }
-RIM = (
-    "the corner tetrahedra of #1 2^3 are shell cells (every vertex on the boundary) and meet the union's box and "
-    "the seam of its parts, of which the target describes no sharp features (features() is None), so the "
-    "boundary takes the closest points: the untangler's sliding finds no place on the surface that keeps all "
-    "their corners positive, and its last resort leaves a few vertices near, not on, the surface (also without "
-    "the shell cells, 1e-3 of the size)"
-)
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     **{
         (mapping, target, "#14 ball"): SHELL.format(faces=faces)
@@ -98,7 +91,6 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
         for mapping in ("ot", "harmonic")
         if (mapping, target) != ("harmonic", "mesh")
     },
-    ("harmonic", "union", "#1 2^3"): RIM,
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
 
