@@ -306,9 +306,10 @@ def check_on_surface(quality: MappingQuality, mapping: str) -> None:
     )
     if quality.shell_cells:
         message += (
-            f"; the template has {quality.shell_cells} shell cells (every vertex on its boundary), which lie "
-            "flat wherever all their vertices reach one flat face of the target, so the mapping kept them "
-            "valid off the surface: leave them out (honeycomb template: shell_cells: drop) or take a finer template"
+            f"; {quality.shell_cells} of the template's {quality.cells} cells are shell cells (every vertex on "
+            "its boundary), which lie flat wherever all their vertices reach one flat face of the target, so "
+            "the mapping kept them valid off the surface: leave them out (honeycomb template: shell_cells: drop, "
+            f"which keeps {quality.cells - quality.shell_cells} cells) or take a template with more cells across"
         )
     else:
         message += "; try another mapping or a template that fits the target better"
