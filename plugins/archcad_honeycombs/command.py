@@ -34,6 +34,7 @@ _OPTION = {
     "ball": "--ball",
     "edge": "--edge",
     "max_cells": "--max-cells",
+    "shell_cells": "--drop-shell-cells",
 }
 
 
@@ -75,6 +76,7 @@ def _honeycomb_template(
     centre: tuple[float, float, float],
     edge: float,
     max_cells: int,
+    drop_shell_cells: bool = False,
 ) -> tuple[Template, bool]:
     from pydantic import ValidationError
 
@@ -82,6 +84,8 @@ def _honeycomb_template(
     from archcad_honeycombs.plugin import HoneycombParams, build_template
 
     params: dict[str, Any] = {"edge": edge, "max_cells": max_cells}
+    if drop_shell_cells:
+        params["shell_cells"] = "drop"
     key = "number" if template.strip().lstrip("#").isdigit() else "name"
     params[key] = int(template.strip().lstrip("#")) if key == "number" else template
     if repeat is not None:
@@ -102,16 +106,19 @@ def _honeycomb_template(
     return build_template(model, key=_option), periodic
 
 
-def _summary(template: Template) -> str:
+def _summary(template: Template, periodic: bool = False) -> str:
     counts: dict[str, int] = {}
     for kind in template.cell_kinds:
         counts[kind or "cell"] = counts.get(kind or "cell", 0) + 1
     kinds = ", ".join(f"{n} {k}" for k, n in sorted(counts.items()))
     extent = template.vertices.max(axis=0) - template.vertices.min(axis=0)
     size = " x ".join(f"{x:.4g}" for x in extent)
+    shells = int(template.shell_cells.sum())
+    # a periodic unit's faces on its cell boundary are shared with the next copy: no shell cells to speak of
+    shell = f", {shells} shell cells (every vertex on the boundary)" if shells and not periodic else ""
     return (
         f"{template.name or 'template'}: {template.n_cells} cells ({kinds}), {template.n_faces} cell faces, "
-        f"{template.n_vertices} vertices, {len(template.interior_face_pairs)} shared faces; {size} mm"
+        f"{template.n_vertices} vertices, {len(template.interior_face_pairs)} shared faces{shell}; {size} mm"
     )
 
 
@@ -137,6 +144,12 @@ def templates(
     ),
     edge: Annotated[float, typer.Option(help="Edge length (mm).")] = 10.0,
     max_cells: Annotated[int, typer.Option(help="Refuse templates with more cells than this.")] = 1000,
+    drop_shell_cells: Annotated[
+        bool,
+        typer.Option(
+            "--drop-shell-cells", help="Leave out the cells with every vertex on the boundary (shell_cells: drop)."
+        ),
+    ] = False,
     from_file: Annotated[
         Path | None,
         typer.Option("--file", exists=True, dir_okay=False, readable=True, help="Use this template file instead."),
@@ -168,8 +181,8 @@ def templates(
         built, periodic = loaded.template, loaded.periodic
     else:
         assert template is not None  # without --file a TEMPLATE is given (else the listing returned above)
-        built, periodic = _honeycomb_template(template, repeat, box, ball, centre, edge, max_cells)
-    typer.echo(_summary(built))
+        built, periodic = _honeycomb_template(template, repeat, box, ball, centre, edge, max_cells, drop_shell_cells)
+    typer.echo(_summary(built, periodic))
     if json_path is not None:
         from archcad.structure.template_json import write_template
 

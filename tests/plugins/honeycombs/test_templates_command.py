@@ -136,3 +136,15 @@ def test_template_and_file_together(app, tmp_path):
     run(app, "22", "--json", str(source))
     result = run(app, "22", "--file", str(source))
     assert str(result.exception) == "give a honeycomb (TEMPLATE) or --file, not both"
+
+
+def test_the_summary_counts_shell_cells_and_drop_shell_cells_leaves_them_out(app, tmp_path):
+    result = run(app, "14", "--ball", "20")
+    assert result.exit_code == 0, result.output
+    assert "49 cells" in result.output and "10 shell cells (every vertex on the boundary)" in result.output
+    out = tmp_path / "ball.json"
+    result = run(app, "14", "--ball", "20", "--drop-shell-cells", "--json", str(out))
+    assert result.exit_code == 0, result.output
+    assert "39 cells" in result.output and "(every vertex" not in result.output
+    assert read_template(out).template.n_cells == 39
+    assert "shell cells" not in run(app, "22").output  # a periodic unit has none to speak of
