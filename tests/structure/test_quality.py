@@ -127,7 +127,7 @@ def test_boundary_vertices_off_the_surface_are_counted_and_warned_about_with_she
     assert off.boundary_distance_max == pytest.approx(0.05)
     with pytest.warns(
         ArchcadWarning,
-        match=r"'ot' mapping left 1 of 8 boundary vertices .*1 of the template's 1 cells are shell cells.*keeps 0 cells",
+        match=r"'ot' mapping left 1 of 8 boundary vertices .*1 of the template's 1 cells are shell .*keeps 0 cells",
     ):
         check_on_surface(off, "ot")
     assert type(off).from_json(json.loads(json.dumps(off.to_json()))) == off
