@@ -266,6 +266,10 @@ def _seam_points(first: TargetShape, second: TargetShape, points: np.ndarray, si
         y = first.project(second.project(y))
     done = np.zeros(len(points), dtype=bool)
     failed = np.zeros(len(points), dtype=bool)
+    # where the tangent step does not settle (a kink of the seam, where it crosses an edge of a
+    # part), the nearest iterate on both surfaces: on the seam, if perhaps not its closest point
+    kept = np.full(points.shape, np.nan)
+    kept_d = np.full(len(points), np.inf)
     for _ in range(SEAM_ITERATIONS):
         active = np.flatnonzero(~done & ~failed)
         if active.size == 0:
@@ -293,9 +297,12 @@ def _seam_points(first: TargetShape, second: TargetShape, points: np.ndarray, si
         y[active] = ya + np.where(apart[:, None], step, 0.0)
         tol = min(SEAM_TOL * size, 0.1 * SIDE_TOL)
         on_both = (np.abs(fa) <= tol) & (np.abs(fb) <= tol)
+        distance = np.linalg.norm(r, axis=1)
+        nearer = on_both & (distance < kept_d[active])
+        kept[active[nearer]], kept_d[active[nearer]] = ya[nearer], distance[nearer]
         converged = on_both & (np.linalg.norm(tangent, axis=1) <= SEAM_TANGENT_TOL * size) & apart
         done[active[converged]] = True
-    out = np.full(points.shape, np.nan)
+    out = kept  # the unsettled ones' nearest point on both surfaces (NaN where none was)
     final = np.flatnonzero(done)
     if final.size:
         near = (np.abs(first.signed_distance(y[final])) <= SIDE_TOL) & (
