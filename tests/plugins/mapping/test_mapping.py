@@ -17,7 +17,7 @@ from archcad.plugins import Registry
 from archcad.structure.geometry import cell_volumes
 from archcad.structure.quality import mapping_quality
 from archcad.structure.template import Template
-from archcad.target import Transformed, Union
+from archcad.target import Difference, Transformed, Union
 
 FAST = OTParams(samples=4000)
 
@@ -313,3 +313,14 @@ def test_a_ring_onto_a_ball_is_refused_naming_the_topologies():
     )
     with pytest.raises(MappingError, match=r"genus 1.*genus 0.*block"):
         Harmonic().map(ring, A.Sphere(20), HarmonicParams(), Context())
+
+
+def test_harmonic_maps_a_block_onto_a_cube_with_a_corner_bitten_off_by_a_sphere():
+    # A difference: its surface is the cube's faces outside the sphere, the sphere inside the cube and their seam.
+    target = Difference([A.Box([30, 30, 30]), Transformed(A.Sphere(12), translation=[15, 15, 15])])
+    template = Honeycomb().build(HoneycombParams(number=22, repeat=(3, 3, 3), edge=10), Context())
+    result = Harmonic().map(template, target, HarmonicParams(), Context())
+    q = mapping_quality(template, result.template, target)
+    assert q.inverted_cells == 0 and q.min_scaled_jacobian > 0
+    assert q.boundary_off_surface == 0 and q.boundary_distance_max < 1e-6 * 30
+    assert q.cell_centres_outside == 0 and q.vertices_outside == 0
