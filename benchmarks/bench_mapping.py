@@ -215,7 +215,7 @@ MATRIX_TARGETS = {
     "union": lambda: Union([analytic.Box([30, 15, 15]), Transformed(analytic.Sphere(10), translation=[15, 0, 0])]),
     "mesh": lambda: _capsule_mesh(),
 }
-"""The targets of the test matrix (about 30 mm; tests/plugins/mapping/test_matrix.py has the same)."""
+"""The targets of the test matrix (about 30 mm; the same as tests/targets.py and a capsule mesh)."""
 
 
 def _capsule_mesh():

@@ -7,6 +7,7 @@ from archcad_honeycombs import Honeycomb, HoneycombParams
 from archcad_ot.mapping import OptimalTransport, OTParams
 from archcad_shapes import analytic as A  # noqa: N812 - short alias for many shapes
 from pydantic import ValidationError
+from targets import NAMED_TARGETS
 
 import archcad
 from archcad.context import Context, Progress, ProgressTask
@@ -17,7 +18,7 @@ from archcad.plugins import Registry
 from archcad.structure.geometry import cell_volumes
 from archcad.structure.quality import mapping_quality
 from archcad.structure.template import Template
-from archcad.target import Difference, Transformed, Union
+from archcad.target import Difference, Transformed
 
 FAST = OTParams(samples=4000)
 
@@ -193,16 +194,7 @@ def test_planar_mapping_onto_an_l_shaped_outline_repairs_the_cell_over_the_notch
     assert np.allclose(np.unique(np.round(result.template.vertices[:, 2], 9)), [-2.5, 2.5])
 
 
-NAMED = {
-    "sphere": A.Sphere(15),
-    "ellipsoid": A.Ellipsoid([18, 13, 11]),
-    "cone": A.Revolution([-15, 15], [15, 0], "cone"),
-    "frustum": A.Revolution([-15, 15], [15, 6], "frustum"),
-    "hyperboloid": A.Hyperboloid(8, 14, 30),
-    "twisted prism": A.TwistedPrism(4, 15, 30, 45),
-    "torus": A.Torus(14, 7),
-    "union": Union([A.Box([30, 15, 15]), Transformed(A.Sphere(10), translation=[15, 0, 0])]),
-}
+NAMED = NAMED_TARGETS
 
 
 def _size(target) -> float:

@@ -15,27 +15,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import trimesh
 from archcad_harmonic.mapping import Harmonic, HarmonicParams
 from archcad_honeycombs import Honeycomb, HoneycombParams
 from archcad_ot.mapping import OptimalTransport, OTParams
-from archcad_shapes import analytic as A  # noqa: N812 - short alias for many shapes
-from archcad_shapes.meshes import load_mesh
+from targets import NAMED_TARGETS, capsule_mesh
 
 from archcad.context import Context
 from archcad.structure.quality import mapping_quality
-from archcad.target import TargetShape, Transformed, Union
+from archcad.target import TargetShape
 
-ANALYTIC = {
-    "sphere": A.Sphere(15),
-    "ellipsoid": A.Ellipsoid([18, 13, 11]),
-    "cone": A.Revolution([-15, 15], [15, 0], "cone"),
-    "frustum": A.Revolution([-15, 15], [15, 6], "frustum"),
-    "hyperboloid": A.Hyperboloid(8, 14, 30),
-    "twisted prism": A.TwistedPrism(4, 15, 30, 45),
-    "torus": A.Torus(14, 7),
-    "union": Union([A.Box([30, 15, 15]), Transformed(A.Sphere(10), translation=[15, 0, 0])]),
-}
+ANALYTIC = NAMED_TARGETS
 TARGETS = [*ANALYTIC, "mesh"]
 
 
@@ -109,9 +98,7 @@ def _cases():
 @pytest.fixture(scope="module")
 def mesh_target(tmp_path_factory) -> TargetShape:
     """A capsule (radius 9 mm, 12 mm between the caps' centres) written as STL and read as a mesh target."""
-    path = tmp_path_factory.mktemp("mesh") / "capsule.stl"
-    trimesh.creation.capsule(height=12.0, radius=9.0, count=[24, 24]).export(path)
-    return load_mesh(path, "target.params.file")
+    return capsule_mesh(tmp_path_factory.mktemp("mesh"))
 
 
 @pytest.mark.parametrize(("mapping", "target_name", "template_name"), list(_cases()))

@@ -2,24 +2,16 @@
 
 import numpy as np
 import pytest
-import trimesh
 from archcad_shapes import analytic as A  # noqa: N812 - short alias for many shapes
-from archcad_shapes.meshes import load_mesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from targets import NAMED_TARGETS, capsule_mesh
 
-from archcad.target import Difference, Transformed, Union, rotation_matrix
+from archcad.target import Difference, Transformed, rotation_matrix
 
 SHAPES = {
-    "sphere": A.Sphere(15),
-    "ellipsoid": A.Ellipsoid([18, 13, 11]),
+    **NAMED_TARGETS,
     "box": A.Box([20, 30, 40]),
-    "cone": A.Revolution([-15, 15], [15, 0], "cone"),
-    "frustum": A.Revolution([-15, 15], [15, 6], "frustum"),
-    "hyperboloid": A.Hyperboloid(8, 14, 30),
-    "twisted prism": A.TwistedPrism(4, 15, 30, 45),
-    "torus": A.Torus(14, 7),
-    "union": Union([A.Box([30, 15, 15]), Transformed(A.Sphere(10), translation=[15, 0, 0])]),
     "difference": Difference([A.Box([30, 30, 30]), Transformed(A.Sphere(8), translation=[15, 0, 0])]),
     "turned prism": Transformed(A.TwistedPrism(5, 12, 20, 30), rotation_matrix([30, 10, 70]), [1, 2, 3]),
 }
@@ -27,9 +19,7 @@ SHAPES = {
 
 @pytest.fixture(scope="module")
 def capsule(tmp_path_factory):
-    path = tmp_path_factory.mktemp("mesh") / "capsule.stl"
-    trimesh.creation.capsule(height=12.0, radius=9.0, count=[16, 16]).export(path)
-    return load_mesh(path, "target.params.file")
+    return capsule_mesh(tmp_path_factory.mktemp("mesh"), segments=16)
 
 
 def _check(shape, points):
