@@ -376,6 +376,9 @@ class _Problem:
         self.weight = elements.weight[active]
         self.length, self.lam = length, lam
         self.sliding = np.flatnonzero(np.isin(moving, sliding))  # positions within ``moving``
+        self.sliding_ids = moving[self.sliding]
+        self.restricted = np.zeros(self.sliding.size, dtype=bool)
+        self.restricted_project: Callable[[np.ndarray], np.ndarray] | None = None
         self.project = project
         self.project_normals = project_normals
         self.rough = np.zeros(0, dtype=np.int64)  # sliding points without a normal at the last evaluation
@@ -428,9 +431,22 @@ class _Problem:
         total = self.inside_weight * float(excess @ excess)
         return total, part.T @ (2.0 * self.inside_weight * excess[:, None] * grad)
 
-    def _project(self, y: np.ndarray) -> np.ndarray:
+    def restrict(self, vertices: np.ndarray, project: Callable[[np.ndarray], np.ndarray] | None) -> None:
+        """Sliding vertices where ``vertices`` (n_v,) bool is set slide by ``project`` (a part of the surface).
+
+        They have no normals of the whole surface: their derivative is by finite differences.
+        """
+        if project is not None:
+            self.restricted = vertices[self.sliding_ids]
+            self.restricted_project = project
+
+    def _project(self, y: np.ndarray, index: np.ndarray | None = None) -> np.ndarray:
+        """P of the points ``y`` (units of L) of the sliding vertices at ``index`` (default: all, in order)."""
         assert self.project is not None
         projected: np.ndarray = self.project(y * self.length) / self.length
+        mine = self.restricted if index is None else self.restricted[index]
+        if self.restricted_project is not None and mine.any():
+            projected[mine] = self.restricted_project(y[mine] * self.length) / self.length
         return projected
 
     def _place(self, z: np.ndarray, derivative: bool) -> tuple[np.ndarray, np.ndarray | None]:
@@ -448,16 +464,24 @@ class _Problem:
             x[self.sliding] = self._project(y)
             return x, None
         n = len(y)
+        every = np.arange(n)
         if self.project_normals is None or not _ANALYTIC_DERIVATIVE:
-            p = self._project(np.concatenate([y, *(y + FD_STEP * e for e in np.eye(3))])).reshape(4, n, 3)
+            probes = np.concatenate([y, *(y + FD_STEP * e for e in np.eye(3))])
+            p = self._project(probes, np.tile(every, 4)).reshape(4, n, 3)
             x[self.sliding] = p[0]
             return x, ((p[1:] - p[0]) / FD_STEP).transpose(1, 2, 0)
         # The finite-difference probes of the points that had no normal last time go in the same call.
         guess = self.rough if self.rough.size and self.rough.max() < n else np.zeros(0, dtype=np.int64)
         probe = np.concatenate([y, *(y[guess] + FD_STEP * e for e in np.eye(3))])
         projected, normals = self.project_normals(probe * self.length)
+        normal = np.full(y.shape, np.nan) if normals is None else normals[:n].copy()
+        if self.restricted.any():  # on their part of the surface, by finite differences
+            index = np.concatenate([every, np.tile(guess, 3)])
+            mine = self.restricted[index]
+            projected = projected.copy()
+            projected[mine] = self._project(probe[mine], index[mine]) * self.length
+            normal[self.restricted] = np.nan
         p0 = projected[:n] / self.length
-        normal = np.full(y.shape, np.nan) if normals is None else normals[:n]
         x[self.sliding] = p0
         dp = np.eye(3) - normal[:, :, None] * normal[:, None, :]
         rough = np.flatnonzero(np.isnan(normal).any(axis=1))
@@ -468,7 +492,7 @@ class _Problem:
             dp[rough[known]] = ((p - p0[rough[known]]) / FD_STEP).transpose(1, 2, 0)
         missing = rough[~known]
         if missing.size:
-            p = self._project(np.concatenate([y[missing] + FD_STEP * e for e in np.eye(3)]))
+            p = self._project(np.concatenate([y[missing] + FD_STEP * e for e in np.eye(3)]), np.tile(missing, 3))
             dp[missing] = ((p.reshape(3, missing.size, 3) - p0[missing]) / FD_STEP).transpose(1, 2, 0)
         self.rough = rough
         return x, dp
@@ -562,6 +586,7 @@ def foldover_free(
     around: int | None = None,
     volume_weight: float = 1.0,
     inside: TargetShape | None = None,
+    restricted: tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None = None,
 ) -> Untangled:
     """Untangle and optimise ``vertices`` (n_v, 3, mm) of ``reference``'s cells so that no element folds.
 
@@ -580,6 +605,9 @@ def foldover_free(
     inside : the target whose inside the vertices not on the surface and the cell centres
         keep to (a penalty, see ``INSIDE_WEIGHT``; needed where the target is not convex); with
         ``around``, cells with their centre or a vertex outside are repaired like inverted ones
+    restricted : (ids, projection): surface vertices that slide only on a part of the surface,
+        and that part's closest points (e.g. a :class:`~archcad.mapping.BoundaryPlacement`'s
+        vertices that left a flat cap, kept off it: :meth:`BoundaryPlacement.restriction`)
 
     The energy, the ε schedule and the sliding of surface vertices are described in
     the module docstring. Deterministic (no random numbers).
@@ -588,7 +616,7 @@ def foldover_free(
 
     # L-BFGS makes many tiny BLAS calls, which threaded BLAS makes many times slower on busy cores.
     with threadpool_limits(limits=1, user_api="blas"):
-        return _foldover_free(reference, vertices, surface, project, around, volume_weight, inside)
+        return _foldover_free(reference, vertices, surface, project, around, volume_weight, inside, restricted)
 
 
 def _foldover_free(
@@ -599,6 +627,7 @@ def _foldover_free(
     around: int | None,
     volume_weight: float,
     inside_target: TargetShape | None,
+    restricted: tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None = None,
 ) -> Untangled:
     x = np.array(vertices, dtype=float)
     n_v = reference.n_vertices
@@ -621,6 +650,21 @@ def _foldover_free(
     project_normals = None
     if inside_target is not None and project is not None and project == inside_target.project:
         project_normals = inside_target.project_with_normals
+    part_of_surface = np.zeros(n_v, dtype=bool)
+    part_project: Callable[[np.ndarray], np.ndarray] | None = None
+    if restricted is not None and project is not None:
+        ids, part_project = restricted
+        part_of_surface[np.asarray(ids, dtype=np.int64)] = True
+        part_of_surface &= on_surface
+
+    def project_ids(points: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """The closest points of (n, 3) ``points`` of the vertices ``ids`` on their part of the surface."""
+        assert project is not None
+        out = np.asarray(project(points), dtype=float)
+        mine = part_of_surface[ids]
+        if part_project is not None and mine.any():
+            out[mine] = part_project(points[mine])
+        return out
 
     def bad_cells(positions: np.ndarray) -> np.ndarray:
         return np.unique(elements.cell[_dets(elements, positions) <= DEGENERATE_CORNER])
@@ -649,6 +693,7 @@ def _foldover_free(
             assert project is not None
             moving = np.union1d(free, slide)
             problem = _Problem(elements, x, moving, slide, project, length, volume_weight, inside, project_normals)
+            problem.restrict(part_of_surface, part_project)
             z = x[moving].ravel() / length
             problem.mode = "penalty"
             for kappa in PENALTIES:
@@ -661,7 +706,7 @@ def _foldover_free(
             z, used = _minimise(problem, z, PATIENCE)
             iterations += used
             x[moving] = z.reshape(-1, 3) * length
-            x[slide] = project(x[slide])
+            x[slide] = project_ids(x[slide], slide)
             slid = max(slid, int(slide.size))
             if last and bad_cells(x).size and not bad_cells(soft).size:
                 x, off = _partly_projected(reference, x, soft, slide, bad_cells)

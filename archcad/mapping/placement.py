@@ -31,7 +31,8 @@ instead of 1). Pure and deterministic (no random numbers).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -42,12 +43,14 @@ from archcad.structure.template import Template
 if TYPE_CHECKING:
     import scipy.sparse as sp
 
-    from archcad.target import TargetShape
+    from archcad.target import FlatCap, TargetShape
 
 __all__ = ["BoundaryPlacement", "place_boundary"]
 
 PLANE_TOL = 1e-9
 """A closest point within this fraction of the target's size of a cap's plane lies on the cap."""
+DEPTH_TOL = 1e-9
+"""Depths below a cap's plane closer than this fraction of the target's size tie (and go by vertex id)."""
 SIDE_MARGIN = 0.1
 """How far from a cap's plane a vertex that left the cap goes, in units of the median boundary edge."""
 
@@ -67,8 +70,11 @@ class BoundaryPlacement:
     caps_placed : int
         Caps that had a flat cell at their rim.
     inside_caps : int
-        Flat cells with no vertex next to the side surface (wholly inside a cap): no vertex of
-        theirs can leave the cap without crossing it, so they are left to the untangler.
+        Flat cells left (no vertex of theirs could leave its cap), for the untangler.
+    off_caps : (k,) int
+        Template ids of the vertices that left a cap; they must stay off it.
+    side : (n, 3) -> (n, 3) or None
+        Their projection: onto the side surface, at least the margin from every cap's plane.
     """
 
     points: np.ndarray
@@ -76,6 +82,14 @@ class BoundaryPlacement:
     left_caps: int = 0
     caps_placed: int = 0
     inside_caps: int = 0
+    off_caps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    side: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def restriction(self) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None:
+        """``restricted`` for :func:`~archcad.mapping.foldover_free`: the vertices that left a cap slide off it."""
+        if self.side is None or self.off_caps.size == 0:
+            return None
+        return self.off_caps, self.side
 
     @property
     def applied(self) -> bool:
@@ -93,13 +107,24 @@ class BoundaryPlacement:
         }
 
 
-def _cell_vertex_pairs(template: Template) -> tuple[np.ndarray, np.ndarray]:
-    """(cell, vertex) of every vertex of every cell, once each."""
-    n_v = template.n_vertices
+def _corners(template: Template) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per face corner: its (cell, vertex) group id, the vertex ``v`` and the next vertex ``w`` of its face.
+
+    The ``w`` of a group's corners are the edge neighbours of ``v`` in that cell: the
+    vertices of its corner tetrahedra (:mod:`archcad.structure.quality`).
+    """
+    v = template.face_vertices
+    w = v[template.corner_next]
     cell = template.face_cell[template.corner_face]
-    keys = np.unique(cell * n_v + template.face_vertices)
-    pair_cell, pair_vertex = np.divmod(keys, n_v)
-    return pair_cell, pair_vertex
+    _, group = np.unique(cell * template.n_vertices + v, return_inverse=True)
+    return group.ravel(), v, w
+
+
+def _ranks(sizes: np.ndarray) -> np.ndarray:
+    """0, 1, ..., size - 1 for every size in turn."""
+    starts = np.repeat(np.cumsum(sizes) - sizes, sizes)
+    ranks: np.ndarray = np.arange(int(sizes.sum())) - starts
+    return ranks
 
 
 def _boundary_graph(template: Template, boundary: np.ndarray) -> sp.csr_matrix:
@@ -118,19 +143,37 @@ def _boundary_graph(template: Template, boundary: np.ndarray) -> sp.csr_matrix:
     return graph
 
 
-def _flat_cells(
-    pair_cell: np.ndarray, pair_label: np.ndarray, n_cells: int, n_caps: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Cells whose every vertex is on one cap (label k >= 0), and that cap."""
-    total = np.bincount(pair_cell, minlength=n_cells)
-    flat = np.zeros(n_cells, dtype=bool)
-    cap_of = np.full(n_cells, -1, dtype=np.int64)
-    for k in range(n_caps):  # a handful of caps
-        on = np.bincount(pair_cell, weights=(pair_label == k), minlength=n_cells) == total
-        cap_of[on & ~flat] = k
-        flat |= on
-    cells = np.flatnonzero(flat & (total > 0))
-    return cells, cap_of[cells]
+def _flat_groups(group: np.ndarray, v: np.ndarray, w: np.ndarray, label: np.ndarray) -> np.ndarray:
+    """(n_groups,) bool: a vertex and all its edge neighbours in a cell on one cap (label >= 0): flat corners."""
+    ok = (label[v] >= 0) & (label[w] == label[v])
+    return np.bincount(group, weights=~ok, minlength=int(group.max()) + 1) == 0
+
+
+def _side_heights(
+    graph: sp.csr_matrix, snapped: np.ndarray, cap_label: np.ndarray, left: np.ndarray, caps: tuple[FlatCap, ...]
+) -> np.ndarray:
+    """(n_b,) float, mm: how far above its cap's plane every vertex that ``left`` it goes.
+
+    Harmonic on the boundary graph between the vertices that stay on the cap (height 0)
+    and those of the side (their height above the cap's plane), so the vertices keep
+    their order across the rim and take distinct heights (no four in one plane).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    heights = np.zeros(len(snapped))
+    degree = np.asarray(graph.sum(axis=1)).ravel()
+    laplacian = (sp.diags(degree) - graph).tocsr()
+    for k, cap in enumerate(caps):
+        moved = np.flatnonzero(left & (cap_label == k))
+        if moved.size == 0:
+            continue
+        fixed = np.flatnonzero(~left)
+        known = np.where(cap_label[fixed] == k, 0.0, (cap.centre - snapped[fixed]) @ cap.normal)
+        rhs = -(laplacian[moved][:, fixed] @ known)
+        system = laplacian[moved][:, moved] + sp.eye(moved.size) * 1e-9 * float(degree.max())
+        heights[moved] = np.atleast_1d(spsolve(system.tocsc(), rhs))
+    return heights
 
 
 def place_boundary(
@@ -152,50 +195,96 @@ def place_boundary(
     lo, hi = np.asarray(target.bounds, dtype=float)
     tol = PLANE_TOL * float(np.max(hi - lo))
     caps = features.caps
-    label = np.full(boundary.size, -1, dtype=np.int64)
+    # Every template vertex's label: a cap k >= 0, the side (-1), or interior (-2).
+    label = np.full(template.n_vertices, -2, dtype=np.int64)
+    label[boundary] = -1
     for k, cap in enumerate(caps):
-        label[(label < 0) & (np.abs((snapped - cap.centre) @ cap.normal) <= tol)] = k
-    # Every (cell, vertex) pair with the vertex's label: interior vertices are on no cap (-2).
-    pair_cell, pair_vertex = _cell_vertex_pairs(template)
+        on = (label[boundary] == -1) & (np.abs((snapped - cap.centre) @ cap.normal) <= tol)
+        label[boundary[on]] = k
+    label0 = label[boundary].copy()
+    group, v, w = _corners(template)
+    flat = _flat_groups(group, v, w, label)
+    if not flat.any():
+        return BoundaryPlacement(snapped)
+    cell = template.face_cell[template.corner_face]
+    flat_count = int(np.unique(cell[flat[group]]).size)
+    graph = _boundary_graph(template, boundary)
     local = np.full(template.n_vertices, -1, dtype=np.int64)
     local[boundary] = np.arange(boundary.size)
-    pair_local = local[pair_vertex]
-
-    def pair_labels() -> np.ndarray:
-        return np.where(pair_local >= 0, label[np.maximum(pair_local, 0)], -2)
-
-    flat, _ = _flat_cells(pair_cell, pair_labels(), template.n_cells, len(caps))
-    if flat.size == 0:
-        return BoundaryPlacement(snapped)
-    flat_count = int(flat.size)
-    graph = _boundary_graph(template, boundary)
-    depth = np.zeros(boundary.size)  # how deep inside its cap's plane a vertex came from
+    depth = np.zeros(template.n_vertices)  # how deep inside its cap's plane a vertex came from
     for k, cap in enumerate(caps):
-        depth[label == k] = (cap.centre - positions[label == k]) @ cap.normal
+        on = label[boundary] == k
+        depth[boundary[on]] = (cap.centre - positions[on]) @ cap.normal
+    depth = np.round(depth / (DEPTH_TOL * float(np.max(hi - lo))))  # ties (symmetric starts) by id, in any frame
     cap_placed = np.zeros(len(caps), dtype=bool)
-    left = np.zeros(boundary.size, dtype=bool)
-    for _ in range(boundary.size):  # every round moves one vertex per flat cell off its cap
-        cells, cap_of = _flat_cells(pair_cell, pair_labels(), template.n_cells, len(caps))
-        near_side = (graph @ (label < 0).astype(float)) > 0
-        is_flat = np.zeros(template.n_cells, dtype=bool)
-        is_flat[cells] = True
-        take = is_flat[pair_cell] & (pair_local >= 0)
-        take[take] = near_side[pair_local[take]]  # only a vertex next to the side can leave the cap
-        reachable = np.zeros(template.n_cells, dtype=bool)
-        reachable[pair_cell[take]] = True
-        if not take.any():
+    left_round = np.full(template.n_vertices, -1, dtype=np.int64)  # the round a vertex left its cap in
+    inside = 0
+    for round_ in range(boundary.size):  # every round moves at least one vertex off a cap
+        flat = _flat_groups(group, v, w, label)
+        if not flat.any():
             break
-        cap_placed[cap_of[reachable[cells]]] = True
-        c, v = pair_cell[take], pair_local[take]
-        order = np.lexsort((v, depth[v], c))  # per cell, the deepest last (ties: the larger id)
-        last = np.flatnonzero(np.r_[c[order][1:] != c[order][:-1], True])
-        chosen = np.unique(v[order][last])
+        near_side = np.zeros(template.n_vertices, dtype=bool)
+        near_side[boundary] = (graph @ (label[boundary] == -1).astype(float)) > 0
+        # Candidates of a flat corner: its vertex and its neighbours, those next to the side.
+        in_flat = flat[group]
+        cand_group = np.concatenate([group[in_flat], group[in_flat]])
+        cand_vertex = np.concatenate([v[in_flat], w[in_flat]])
+        keep = near_side[cand_vertex]
+        reachable = np.zeros(flat.size, dtype=bool)
+        reachable[cand_group[keep]] = True
+        cand_group, cand_vertex = cand_group[keep], cand_vertex[keep]
+        chosen = np.zeros(template.n_vertices, dtype=bool)
+        if cand_group.size:
+            order = np.lexsort((cand_vertex, depth[cand_vertex], cand_group))  # deepest last per corner
+            last = np.flatnonzero(np.r_[cand_group[order][1:] != cand_group[order][:-1], True])
+            chosen[cand_vertex[order][last]] = True
+        # A flat corner wholly inside a cap: its cap gives up its outer ring to the side, so that
+        # the cap's part of the boundary shrinks towards the corner without folding.
+        deep_groups = np.flatnonzero(flat & ~reachable)
+        first_vertex = np.zeros(flat.size, dtype=np.int64)
+        first_vertex[group] = v
+        deep_caps = np.unique(label[first_vertex[deep_groups]])
+        for k in deep_caps:
+            chosen |= near_side & (label == k)
+        if not chosen.any():
+            inside = int(np.unique(cell[flat[group]]).size)
+            break
+        cap_placed[np.unique(label[chosen])] = True
         label[chosen] = -1
-        left[chosen] = True
-    still_flat = _flat_cells(pair_cell, pair_labels(), template.n_cells, len(caps))[0]
+        left_round[chosen] = round_
+    # A vertex kept on a cap but in no boundary face wholly on it would stand alone among side
+    # vertices (a spike into the rim): it leaves too, until every cap is a union of faces.
+    faces = np.flatnonzero(template.boundary_faces)
+    face_of_corner = np.repeat(np.arange(faces.size), template.face_sizes[faces])
+    corner_vertex = template.face_vertices[
+        np.repeat(template.face_offsets[faces], template.face_sizes[faces]) + _ranks(template.face_sizes[faces])
+    ]
+    while True:
+        lab = label[corner_vertex]
+        first = lab[np.r_[0, np.cumsum(template.face_sizes[faces])[:-1]]]
+        whole = np.bincount(face_of_corner, weights=lab != first[face_of_corner], minlength=faces.size) == 0
+        whole &= first >= 0
+        kept = np.zeros(template.n_vertices, dtype=bool)
+        kept[corner_vertex[whole[face_of_corner]]] = True
+        lone = (label >= 0) & ~kept
+        if not lone.any():
+            break
+        label[lone] = -1
+        left_round[lone] = round_ + 1
     points = snapped.copy()
+    left = left_round[boundary] >= 0
     if left.any():
-        edge = np.linalg.norm(snapped[graph.tocoo().row] - snapped[graph.tocoo().col], axis=1)
+        coo = graph.tocoo()
+        edge = np.linalg.norm(snapped[coo.row] - snapped[coo.col], axis=1)
         margin = SIDE_MARGIN * float(np.median(edge))
-        points[left] = features.side(positions[left], margin)
-    return BoundaryPlacement(points, flat_count, int(left.sum()), int(cap_placed.sum()), int(still_flat.size))
+        heights = _side_heights(graph, snapped, label0, left, caps)
+        points[left] = features.side(positions[left], np.maximum(heights[left], margin))
+        side_surface = features.side
+
+        def side(points: np.ndarray) -> np.ndarray:
+            return side_surface(points, margin)
+
+        return BoundaryPlacement(
+            points, flat_count, int(left.sum()), int(cap_placed.sum()), inside, boundary[left], side
+        )
+    return BoundaryPlacement(points, flat_count, int(left.sum()), int(cap_placed.sum()), inside)

@@ -95,7 +95,7 @@ class Harmonic(Mapping):
         report: dict[str, Any] = {"plugin": self.name, "boundary": params.boundary}
         if params.boundary == "ot":
             mapped, report["ot"] = _transported(template, target, params, context)
-            placed = mapped[boundary]
+            placed, restricted = mapped[boundary], None
         else:
             if params.boundary == "box":
                 fitted, report["box"] = box_fit(template, target)
@@ -106,7 +106,7 @@ class Harmonic(Mapping):
                 report["alignment"] = alignment.report()
             # closest points, unless they would leave a cell flat on a cap of the target
             placement = place_boundary(template, boundary, start, target)
-            placed = placement.points
+            placed, restricted = placement.points, placement.restriction()
             if placement.applied:
                 report["placement"] = placement.report()
         with context.progress.task("harmonic map", total=None):
@@ -115,7 +115,13 @@ class Harmonic(Mapping):
             report.update(solve)
             if params.untangle:
                 result = foldover_free(
-                    template, vertices, boundary, target.project, volume_weight=params.volume_weight, inside=target
+                    template,
+                    vertices,
+                    boundary,
+                    target.project,
+                    volume_weight=params.volume_weight,
+                    inside=target,
+                    restricted=restricted,
                 )
                 vertices, report["untangle"] = result.vertices, result.report()
         return vertices, report

@@ -14,6 +14,7 @@ the extrusion's thickness.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -181,14 +182,18 @@ def transport_vertices(
         b = boundary_vertices(template)
         placement = place_boundary(template, b, images[b], target)  # closest points, unless a cap would flatten a cell
         images[b] = placement.points
-        images, report["snap_repair"] = _repair(template, images, b, target)
+        images, report["snap_repair"] = _repair(template, images, b, target, placement.restriction())
         if placement.applied:
             report["snap_repair"]["placement"] = placement.report()
     return images, report
 
 
 def _repair(
-    template: Template, vertices: np.ndarray, surface: np.ndarray, target: TargetShape
+    template: Template,
+    vertices: np.ndarray,
+    surface: np.ndarray,
+    target: TargetShape,
+    restricted: tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Undo inversions the snapping caused (a closest point can jump across an edge of the target).
 
@@ -197,9 +202,12 @@ def _repair(
     of their neighbours up to ``REPAIR_RINGS`` cells away are moved by the foldover-free
     optimisation (:func:`archcad.mapping.foldover_free`, keeping to the target's inside),
     surface vertices sliding along the surface where they must; the rest of the
-    transport map is kept.
+    transport map is kept. Vertices that the placement moved off a flat cap (``restricted``)
+    slide only on the rest of the surface.
     """
-    result = foldover_free(template, vertices, surface, target.project, around=REPAIR_RINGS, inside=target)
+    result = foldover_free(
+        template, vertices, surface, target.project, around=REPAIR_RINGS, inside=target, restricted=restricted
+    )
     return result.vertices, {
         "inverted_after_snap": result.inverted_before,
         "inverted_after_repair": result.inverted,

@@ -272,17 +272,20 @@ def _revolution_features(
         return None
     has_bottom, has_top = (any(c.normal[2] == s for c in caps) for s in (-1.0, 1.0))
 
-    def side(points: np.ndarray, margin: float) -> np.ndarray:
+    def side(points: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
         p = as_points(points)
         q = project(p)
-        m = min(float(margin), 0.25 * (top - bottom))
+        m = np.minimum(np.asarray(margin, dtype=float), 0.25 * (top - bottom))
         lo = bottom + m if has_bottom else bottom
         hi = top - m if has_top else top
         z = np.clip(q[:, 2], lo, hi)
         moved = z != q[:, 2]
         if not moved.any():
             return q
-        direction = _unit(p[moved, :2], np.array([1.0, 0.0]))
+        # On the axis (to round-off) every direction is as near: the same one in any frame.
+        radial = p[moved, :2]
+        on_axis = np.linalg.norm(radial, axis=1) <= _FEATURE_RTOL * (top - bottom)
+        direction = _unit(np.where(on_axis[:, None], 0.0, radial), np.array([1.0, 0.0]))
         q[moved] = np.column_stack([direction * radius_at(z[moved])[:, None], z[moved]])
         return q
 
