@@ -1,32 +1,38 @@
 """Feature-aware placement of the template's boundary on a target with flat caps and sharp rims.
 
 The closest point of the surface is a good place for a boundary vertex except near a
-sharp rim: there it puts every vertex of a cell whose vertices all lie on the
-template's boundary (a corner tetrahedron of #1, a prism on the surface of a #14 ball)
-onto the same flat cap, and the cell is flat. No local move of the untangler helps: a
-vertex sliding on the surface stays on the cap until it crosses the rim, where the
-projection folds. :func:`place_boundary` instead decides, for the whole boundary at
+sharp rim: there it puts a vertex and all its edge neighbours in a cell (a corner of a
+#1 corner tetrahedron, of the cube at a #14 ball's pole) onto the same flat cap, and
+that corner is flat, whatever the other vertices do. No local move of the untangler
+helps: a vertex sliding on the surface stays on the cap until it crosses the rim, where
+the projection folds. :func:`place_boundary` instead decides, for the whole boundary at
 once, which vertices belong to each cap and which to the side surface:
 
 1. Every boundary vertex goes to its closest surface point; a vertex whose point lies
    in a cap's plane belongs to that cap.
-2. While some cell has all its vertices on one cap (the rim included), one vertex of
-   it leaves the cap for the side surface: of its vertices next to the side surface
-   (along a boundary edge), the one that came from deepest inside, measured from the
-   cap's plane. A flat cell with no vertex next to the side lies wholly inside the cap:
-   it is left as it is (counted), since a vertex of it would have to cross the cap.
-3. A vertex that left a cap goes to the side surface at least ``SIDE_MARGIN`` boundary
-   edges from every cap's plane (:attr:`archcad.target.SharpFeatures.side`): no cell
-   keeps all its vertices in one plane, and the untangler, sliding vertices within the
-   cap or the side, never has to carry one across the rim.
+2. While some corner is flat (a vertex and every edge neighbour of it in one cell on
+   one cap), a vertex of it leaves the cap for the side surface: of the corner's
+   vertices next to the side surface (along a boundary edge), the one that came from
+   deepest inside, measured from the cap's plane. A cap with a flat corner none of whose
+   vertices is next to the side gives up its whole outer ring (the vertices next to the
+   side) in that round, so its part of the boundary shrinks from the rim towards the
+   corner without folding.
+3. A vertex left alone on a cap (in no boundary face wholly on it) leaves too: each cap
+   ends as a union of the template's boundary faces.
+4. A vertex that left a cap goes to the side surface (:attr:`archcad.target.SharpFeatures.side`)
+   at a height above the cap's plane harmonic on the boundary graph between the vertices
+   that stay on the cap (0) and those of the side (their own heights), and at least
+   ``SIDE_MARGIN`` boundary edges: the vertices keep their order across the rim and no
+   four of them share a plane. :meth:`BoundaryPlacement.restriction` tells the untangler
+   to keep them on the side (at least the margin off every cap) when they slide.
 
 Every other vertex keeps its closest point, and a target without sharp features (or
-one where no cell would be flat) gets exactly the closest points: the old path, bit
-for bit. Laying a whole cap out anew (its rim loop onto the rim circle by angle, the
+one where no corner would be flat) gets exactly the closest points: the old path, bit
+for bit. Laying out a whole cap anew (its rim loop onto the rim circle by angle, the
 rest by Tutte's embedding inside it) was tried and measured worse: on the coarse caps
-of a #1 2^3 block it pulled vertices far from the transport map and put vertices on
-one radial line onto one rim point (7 cells inverted after the snap on the cone
-instead of 1). Pure and deterministic (no random numbers).
+of a #1 2^3 block it pulled vertices far from the transport map and put vertices on one
+radial line onto one rim point (7 cells inverted after the snap on the cone instead of
+1). Pure and deterministic (no random numbers).
 """
 
 from __future__ import annotations
@@ -146,7 +152,8 @@ def _boundary_graph(template: Template, boundary: np.ndarray) -> sp.csr_matrix:
 def _flat_groups(group: np.ndarray, v: np.ndarray, w: np.ndarray, label: np.ndarray) -> np.ndarray:
     """(n_groups,) bool: a vertex and all its edge neighbours in a cell on one cap (label >= 0): flat corners."""
     ok = (label[v] >= 0) & (label[w] == label[v])
-    return np.bincount(group, weights=~ok, minlength=int(group.max()) + 1) == 0
+    flat: np.ndarray = np.bincount(group, weights=~ok, minlength=int(group.max()) + 1) == 0
+    return flat
 
 
 def _side_heights(

@@ -679,20 +679,24 @@ class TwistedPrism(TargetShape):
             best[far[better]], best_d[far[better]] = again[better], again_d[better]
         return best
 
-    def _project_sides(self, p: np.ndarray, several_starts: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Closest points (n, 3) of the sides and caps to ``p`` (n, 3), and their distances (n,)."""
-        half = self.height / 2
+    def _closest_on_sides(
+        self, p: np.ndarray, several_starts: bool, lo: np.ndarray | float, hi: np.ndarray | float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Closest points (n, 3) of the side faces between heights ``lo`` and ``hi`` (per point) and distances."""
         a_all, b_all = self.polygon, np.roll(self.polygon, -1, axis=0)
         # Every side face at once: row i * sides + k is point i on side k.
         k = self.sides
         pp = np.repeat(p, k, axis=0)
         a = np.tile(a_all, (len(p), 1))
         e = np.tile(b_all - a_all, (len(p), 1))
+        z_lo = np.repeat(np.broadcast_to(np.asarray(lo, dtype=float), len(p)), k)
+        z_hi = np.repeat(np.broadcast_to(np.asarray(hi, dtype=float), len(p)), k)
         s, z = self._side_starts(pp, a, e, 9 if several_starts else 0)
+        z = np.clip(z, z_lo, z_hi)
         todo = np.arange(len(pp))  # rows still moving
         tolerance = 1e-13 * (self.radius + self.height)
         for _ in range(40):
-            s_new, z_new = self._newton_side(pp[todo], a[todo], e[todo], s[todo], z[todo])
+            s_new, z_new = self._newton_side(pp[todo], a[todo], e[todo], s[todo], z[todo], z_lo[todo], z_hi[todo])
             change = np.maximum(np.abs(s_new - s[todo]) * self.radius, np.abs(z_new - z[todo]))
             s[todo], z[todo] = s_new, z_new
             todo = todo[change > tolerance]
@@ -701,8 +705,33 @@ class TwistedPrism(TargetShape):
         q = self._side_point(a, e, s, z).reshape(len(p), k, 3)
         d = np.linalg.norm(q - p[:, None, :], axis=2)
         side = np.argmin(d, axis=1)
-        best = q[np.arange(len(p)), side]
-        best_d = d[np.arange(len(p)), side]
+        return q[np.arange(len(p)), side], d[np.arange(len(p)), side]
+
+    def features(self) -> SharpFeatures | None:
+        """The two end polygons (as caps of the circumradius); their edges are sharp."""
+        half = self.height / 2
+        ends = (-half, half)
+        caps = tuple(FlatCap(np.array([0.0, 0.0, z]), np.array([0.0, 0.0, z / half]), self.radius) for z in ends)
+
+        def side(points: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
+            p = as_points(points)
+            q = self.project(p)
+            m = np.minimum(np.asarray(margin, dtype=float), 0.25 * self.height)
+            ok = np.abs(q[:, 2]) <= half - m
+            if ok.all():
+                return q
+            bad = np.flatnonzero(~ok)
+            m_bad = np.broadcast_to(m, len(p))[bad]
+            q[bad] = self._closest_on_sides(p[bad], True, -half + m_bad, half - m_bad)[0]
+            return q
+
+        return SharpFeatures(caps, side)
+
+    def _project_sides(self, p: np.ndarray, several_starts: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Closest points (n, 3) of the sides and caps to ``p`` (n, 3), and their distances (n,)."""
+        half = self.height / 2
+        a_all, b_all = self.polygon, np.roll(self.polygon, -1, axis=0)
+        best, best_d = self._closest_on_sides(p, several_starts, -half, half)
         for z_cap in (-half, half):
             local = self._rotate(p[:, :2], -self._angle(z_cap))
             inside = _polygon_contains(self.polygon, local)
@@ -741,9 +770,18 @@ class TwistedPrism(TargetShape):
         return best_s, best_z
 
     def _newton_side(
-        self, p: np.ndarray, a: np.ndarray, e: np.ndarray, s: np.ndarray, z: np.ndarray
+        self,
+        p: np.ndarray,
+        a: np.ndarray,
+        e: np.ndarray,
+        s: np.ndarray,
+        z: np.ndarray,
+        z_lo: np.ndarray | float | None = None,
+        z_hi: np.ndarray | float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """One Newton step of min |X(s, z) - p|^2 over the side face, clamped to it (``a``, ``e`` per row).
+
+        Heights are clamped to ``z_lo``..``z_hi`` (default: the whole face).
 
         ``X(s, z) = (R(θ(z)) (a + s e), z)`` is linear in s, and rotations keep lengths, so
         ``X_s = (R e, 0)``, ``X_z = (θ' (-X_y, X_x), 1)``, ``X_sz = θ' (-X_s,y, X_s,x, 0)`` and
@@ -778,7 +816,13 @@ class TwistedPrism(TargetShape):
         step_s = np.where(edge, 0.0, step_s)
         step_z = np.where(edge, g_z / h_zz, step_z)
         half = self.height / 2
-        return np.clip(s - step_s, 0.0, 1.0), np.clip(z - step_z, -half, half)
+        lo = -half if z_lo is None else z_lo
+        hi = half if z_hi is None else z_hi
+        # At a height bound, pushed beyond it: a step in s alone, along the bounding line.
+        bound = ((z <= lo) & (g_z > 0)) | ((z >= hi) & (g_z < 0))
+        step_s = np.where(bound & ~edge, g_s / h_ss, step_s)
+        step_z = np.where(bound, 0.0, step_z)
+        return np.clip(s - step_s, 0.0, 1.0), np.clip(z - step_z, lo, hi)
 
     @property
     def bounds(self) -> np.ndarray:

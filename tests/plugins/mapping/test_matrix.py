@@ -61,25 +61,32 @@ FAST = {
 }
 SHELL = (
     "the #14 ball of radius 20 mm has 10 shell cells (every vertex on its boundary: the cubes at its poles and "
-    "the cells that stick out at its equator); a map with the boundary on the surface lays such a cell flat "
-    "wherever all its vertices reach one flat face ({faces}), so the untangler keeps them valid by leaving "
-    "vertices near, not on, the surface; the same ball without them (shell_cells: drop) meets every assertion"
+    "the cells that stick out at its equator); {why}; the same ball without them (shell_cells: drop) meets every "
+    "assertion"
 )
-FACES = {
-    "cone": "the cone's base",
-    "frustum": "the frustum's ends",
-    "hyperboloid": "the hyperboloid's ends",
-    "twisted prism": "the prism's ends and its almost flat sides",
-    "union": "the box's faces",
-    "mesh": "the capsule's STL facets, for ot",
-}
+ON_SADDLES = (
+    "its four equatorial prisms land with all six vertices on the {where} (saddle-shaped): 0 inverted and the "
+    "boundary on the surface, but their centres (vertex means) lie 0.01-0.3 mm outside, and no sliding brings "
+    "them in without folding a neighbour"
+)
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     **{
-        (mapping, target, "#14 ball"): SHELL.format(faces=faces)
-        for target, faces in FACES.items()
+        (mapping, "twisted prism", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="twisted sides"))
         for mapping in ("ot", "harmonic")
-        if (mapping, target) != ("harmonic", "mesh")
     },
+    ("ot", "hyperboloid", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="waist")),
+    **{
+        (mapping, "union", "#14 ball"): SHELL.format(
+            why="on the box's flat faces a shell cell must straddle an edge, onto another flat face; the union "
+            "describes no features (no placement), so the untangler keeps them valid by leaving vertices near, "
+            "not on, the surface"
+        )
+        for mapping in ("ot", "harmonic")
+    },
+    ("ot", "mesh", "#14 ball"): SHELL.format(
+        why="the capsule's STL facets are flat and the mesh describes no features: the transport map puts shell "
+        "cells flat on them and the untangler leaves vertices near, not on, the surface"
+    ),
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
 

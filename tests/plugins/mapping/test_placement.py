@@ -142,3 +142,87 @@ def test_positions_of_the_wrong_shape_are_refused(block):
     template, boundary = block
     with pytest.raises(MappingError, match=r"positions: expected \(\d+, 3\)"):
         place_boundary(template, boundary, np.zeros((3, 3)), FRUSTUM)
+
+
+def _flat_corners(template, boundary, points, target):
+    """(cell, vertex) pairs whose vertex and every edge neighbour in the cell lie in one cap's plane."""
+    v = template.face_vertices
+    w = v[template.corner_next]
+    cell = template.face_cell[template.corner_face]
+    flat = set()
+    on_boundary = np.zeros(template.n_vertices, dtype=bool)
+    on_boundary[boundary] = True
+    for cap in target.features().caps:
+        on = on_boundary & (np.abs((points - cap.centre) @ cap.normal) <= 1e-9 * SIZE)
+        for c, a in set(zip(cell.tolist(), v.tolist(), strict=True)):
+            if on[a] and on[w[(cell == c) & (v == a)]].all():
+                flat.add((c, a))
+    return flat
+
+
+@pytest.fixture(scope="module")
+def ball():
+    """The #14 ball of radius 20 mm: its cube at each pole has every vertex on the boundary."""
+    template = Honeycomb().build(HoneycombParams(number=14, ball={"radius": 20.0}, edge=10), Context())
+    return template, boundary_vertices(template)
+
+
+def test_a_pole_cube_wholly_inside_the_base_gets_the_base_to_itself_and_no_corner_is_flat(ball):
+    template, boundary = ball
+    fitted, _ = box_fit(template, CONE)
+    start = fitted[boundary].copy()
+    start[:, :2] *= 0.5  # the whole lower cap of the ball projects onto the cone's base
+    closest = _with(fitted, boundary, CONE.project(start))
+    assert _flat_corners(template, boundary, closest, CONE)  # the problem: deep inside the base
+    placed = place_boundary(template, boundary, start, CONE)
+    vertices = _with(fitted, boundary, placed.points)
+    assert not _flat_corners(template, boundary, vertices, CONE)
+    assert np.max(np.linalg.norm(CONE.project(placed.points) - placed.points, axis=1)) < 1e-9 * SIZE
+    # Every vertex that left the base is off its plane by the margin at least, and is named.
+    moved = np.flatnonzero(np.any(placed.points != CONE.project(start), axis=1))
+    assert set(boundary[moved].tolist()) <= set(placed.off_caps.tolist()) and placed.left_caps == placed.off_caps.size
+    assert np.all(placed.points[np.isin(boundary, placed.off_caps), 2] > -15 + 0.05)
+    ids, side = placed.restriction()
+    assert np.array_equal(ids, placed.off_caps)
+    assert np.all(side(np.array([[0.0, 0.0, -20.0], [3.0, 0.0, -14.99]]))[:, 2] > -15 + 0.05)
+    # What stays on the base is a union of whole boundary faces (no vertex alone among side ones).
+    on_base = np.abs(vertices[:, 2] + 15) <= 1e-9 * SIZE
+    faces = np.flatnonzero(template.boundary_faces)
+    covered = set()
+    for f in faces:
+        ids_f = template.face_vertices[template.face_offsets[f] : template.face_offsets[f + 1]]
+        if on_base[ids_f].all():
+            covered |= set(ids_f.tolist())
+    assert covered == set(np.flatnonzero(on_base).tolist()) and covered
+
+
+def test_vertices_kept_off_a_cap_by_the_untangler_end_off_it(ball):
+    template, boundary = ball
+    fitted, _ = box_fit(template, CONE)
+    start = fitted[boundary]
+    placed = place_boundary(template, boundary, start, CONE)
+    assert placed.off_caps.size  # the pole cube's top vertices
+    interior, _ = harmonic_interior(template, boundary, placed.points, repair_iterations=0)
+    untangled = foldover_free(template, interior, boundary, CONE.project, inside=CONE, restricted=placed.restriction())
+    assert untangled.inverted == 0 and untangled.off_surface == 0 and untangled.outside == 0
+    assert np.all(untangled.vertices[placed.off_caps, 2] > -15 + 0.05)
+
+
+def test_the_twisted_prisms_ends_are_caps_and_its_side_keeps_off_them():
+    prism = A.TwistedPrism(4, 15, 30, 45)
+    caps = prism.features().caps
+    assert [c.normal.tolist() for c in caps] == [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]]
+    points = np.random.default_rng(3).uniform(-20, 20, (200, 3))
+    side = prism.features().side(points, 2.0)
+    assert np.max(np.linalg.norm(prism.project(side) - side, axis=1)) < 1e-9 * SIZE
+    assert np.all(np.abs(side[:, 2]) <= 13.0 + 1e-9)
+    closest = prism.project(points)
+    kept = np.abs(closest[:, 2]) <= 13.0
+    assert np.array_equal(side[kept], closest[kept])  # the closest point wherever that is allowed
+    # Elsewhere: no point of the side within the allowed heights is nearer (a sampled check).
+    s, z = np.meshgrid(np.linspace(0, 1, 60), np.linspace(-13, 13, 60))
+    a, b = prism.polygon, np.roll(prism.polygon, -1, axis=0)
+    samples = np.concatenate([prism._side_point(a[k], b[k] - a[k], s.ravel(), z.ravel()) for k in range(4)])
+    far = points[~kept]
+    nearest = np.min(np.linalg.norm(far[:, None, :] - samples[None], axis=2), axis=1)
+    assert np.all(np.linalg.norm(side[~kept] - far, axis=1) <= nearest + 1e-6)
