@@ -12,7 +12,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -80,14 +80,24 @@ class FlatCap:
 class SharpFeatures:
     """The sharp features of a target that a boundary placement must respect (:meth:`TargetShape.features`).
 
-    ``caps``: the flat discs bounded by sharp rims. ``side(points, margin)``: (n, 3) points on
-    the rest of the surface (off every cap), at least ``margin`` (mm) from every cap's plane:
-    the closest point on the surface where that is such a point, else the point of the side
-    surface at the nearest allowed distance from the cap, in the direction of the point.
+    ``caps``: the flat faces bounded by sharp rims or edges. ``side(points, margin)``: (n, 3)
+    points on the rest of the surface (off every cap), at least ``margin`` (mm, one value or
+    one per point) from every cap's plane: the closest point on the surface where that is
+    such a point, else the point of the side surface at the nearest allowed distance from the
+    cap, in the direction of the point. ``off(points, k, margin)`` (optional, for shapes whose
+    caps meet each other, a box): points of the surface at least ``margin`` from cap ``k``'s
+    plane, on other caps or the side; without it, :meth:`off_cap` is ``side``.
     """
 
     caps: tuple[FlatCap, ...]
-    side: Callable[[np.ndarray, float], np.ndarray]
+    side: Callable[[np.ndarray, Any], np.ndarray]
+    off: Callable[[np.ndarray, int, Any], np.ndarray] | None = None
+
+    def off_cap(self, points: np.ndarray, cap: int, margin: float | np.ndarray) -> np.ndarray:
+        """(n, 3) points of the surface at least ``margin`` (mm) from cap ``cap``'s plane, nearest ``points``."""
+        if self.off is not None:
+            return self.off(points, cap, margin)
+        return self.side(points, margin)
 
 
 class TargetShape(ABC):
@@ -224,6 +234,8 @@ SEAM_ITERATIONS = 30
 """Newton steps of :func:`_seam_points` at most (it converges in a handful where both normals are given)."""
 SEAM_ALTERNATIONS = 4
 """Rounds of alternating projections onto the two surfaces that start :func:`_seam_points`."""
+OFF_CAP_ROUNDS = 8
+"""Off a cap of a union's part: how often another part's closest point too near the cap's plane is sought again."""
 SEAM_TOL = 1e-12
 """Relative to the shape's size: a seam point is on both surfaces when both distances are below it."""
 SEAM_TANGENT_TOL = 1e-8
@@ -462,6 +474,68 @@ class Union(_Combination):
         boxes = np.array([s.bounds for s in self.shapes])
         return np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
+    def features(self) -> SharpFeatures | None:
+        """The parts' caps (a box's faces, a cone's base...), on the union's surface where they lie on it.
+
+        Off a cap: the nearest of the cap's part's points off it and the other parts' closest
+        points that lie on the union's surface at least the margin from the cap's plane. The
+        seams between parts are not described (they are not flat).
+        """
+        owned = [(shape, shape.features()) for shape in self.shapes]
+        caps: list[FlatCap] = []
+        owner: list[tuple[TargetShape, SharpFeatures, int]] = []
+        for shape, features in owned:
+            if features is None:
+                continue
+            for k, cap in enumerate(features.caps):
+                caps.append(cap)
+                owner.append((shape, features, k))
+        if not caps:
+            return None
+        lo, hi = self.bounds
+        size = float(np.max(hi - lo))
+
+        def off(points: np.ndarray, cap: int, margin: float | np.ndarray) -> np.ndarray:
+            p = as_points(points)
+            shape, features, k = owner[cap]
+            m = np.broadcast_to(np.asarray(margin, dtype=float), len(p))
+            plane = caps[cap]
+            own = features.off_cap(p, k, m)
+            best = own.copy()
+            best_d = np.where(self._on_surface(own, shape), np.linalg.norm(own - p, axis=1), np.inf)
+            for other in self.shapes:
+                if other is shape:
+                    continue
+                q = np.asarray(other.project(p), dtype=float)
+                query = p.copy()
+                for _ in range(OFF_CAP_ROUNDS):  # too near the cap's plane: look from further inside it
+                    short = m - (plane.centre - q) @ plane.normal
+                    near = np.flatnonzero(short > 0)
+                    if not near.size:
+                        break
+                    query[near] -= (short[near] + 1e-9 * size)[:, None] * plane.normal
+                    q[near] = np.asarray(other.project(query[near]), dtype=float)
+                ok = self._on_surface(q, other) & (np.abs((q - plane.centre) @ plane.normal) >= m - 1e-9 * size)
+                d = np.where(ok, np.linalg.norm(q - p, axis=1), np.inf)
+                better = d < best_d
+                best[better], best_d[better] = q[better], d[better]
+            lost = np.flatnonzero(~np.isfinite(best_d))
+            if lost.size:  # no part's point qualifies (the cap's part is covered there): the nearest surface point
+                best[lost] = self.project(best[lost])
+            return best
+
+        def side(points: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
+            p = as_points(points)
+            q = self.project(p)
+            m = np.broadcast_to(np.asarray(margin, dtype=float), len(p))
+            for cap_index, cap in enumerate(caps):
+                near = np.flatnonzero(np.abs((q - cap.centre) @ cap.normal) < m)
+                if near.size:
+                    q[near] = off(p[near], cap_index, m[near])
+            return q
+
+        return SharpFeatures(tuple(caps), side, off)
+
 
 class Intersection(_Combination):
     """Points inside every shape."""
@@ -597,10 +671,13 @@ class Transformed(TargetShape):
             for cap in inner.caps
         )
 
-        def side(points: np.ndarray, margin: float) -> np.ndarray:
+        def side(points: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
             return self._to_world(inner.side(self._to_local(points), margin))
 
-        return SharpFeatures(caps, side)
+        def off(points: np.ndarray, cap: int, margin: float | np.ndarray) -> np.ndarray:
+            return self._to_world(inner.off_cap(self._to_local(points), cap, margin))
+
+        return SharpFeatures(caps, side, off if inner.off is not None else None)
 
     @property
     def centroid(self) -> np.ndarray:

@@ -60,7 +60,7 @@ scipy is imported by :func:`foldover_free`, so importing this module stays light
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -377,8 +377,9 @@ class _Problem:
         self.length, self.lam = length, lam
         self.sliding = np.flatnonzero(np.isin(moving, sliding))  # positions within ``moving``
         self.sliding_ids = moving[self.sliding]
-        self.restricted = np.zeros(self.sliding.size, dtype=bool)
-        self.restricted_project: Callable[[np.ndarray], np.ndarray] | None = None
+        self.surface_part = np.full(self.sliding.size, -1, dtype=np.int64)
+        self.restricted = self.surface_part >= 0
+        self.part_projects: list[Callable[[np.ndarray], np.ndarray]] = []
         self.project = project
         self.project_normals = project_normals
         self.rough = np.zeros(0, dtype=np.int64)  # sliding points without a normal at the last evaluation
@@ -431,22 +432,20 @@ class _Problem:
         total = self.inside_weight * float(excess @ excess)
         return total, part.T @ (2.0 * self.inside_weight * excess[:, None] * grad)
 
-    def restrict(self, vertices: np.ndarray, project: Callable[[np.ndarray], np.ndarray] | None) -> None:
-        """Sliding vertices where ``vertices`` (n_v,) bool is set slide by ``project`` (a part of the surface).
+    def restrict(self, parts: np.ndarray, projects: list[Callable[[np.ndarray], np.ndarray]]) -> None:
+        """Sliding vertex ``i`` with ``parts[i] = k >= 0`` (n_v,) slides by ``projects[k]``, a part of the surface.
 
         They have no normals of the whole surface: their derivative is by finite differences.
         """
-        if project is not None:
-            self.restricted = vertices[self.sliding_ids]
-            self.restricted_project = project
+        self.surface_part = parts[self.sliding_ids]
+        self.restricted = self.surface_part >= 0
+        self.part_projects = projects
 
     def _project(self, y: np.ndarray, index: np.ndarray | None = None) -> np.ndarray:
         """P of the points ``y`` (units of L) of the sliding vertices at ``index`` (default: all, in order)."""
         assert self.project is not None
-        projected: np.ndarray = self.project(y * self.length) / self.length
-        mine = self.restricted if index is None else self.restricted[index]
-        if self.restricted_project is not None and mine.any():
-            projected[mine] = self.restricted_project(y[mine] * self.length) / self.length
+        part = self.surface_part if index is None else self.surface_part[index]
+        projected: np.ndarray = _project_parts(self.project, self.part_projects, part, y * self.length) / self.length
         return projected
 
     def _place(self, z: np.ndarray, derivative: bool) -> tuple[np.ndarray, np.ndarray | None]:
@@ -524,6 +523,20 @@ class _Problem:
         return total, gx.ravel()
 
 
+def _project_parts(
+    project: Callable[[np.ndarray], np.ndarray],
+    parts: list[Callable[[np.ndarray], np.ndarray]],
+    part: np.ndarray,
+    points: np.ndarray,
+) -> np.ndarray:
+    """Closest points of (n, 3) ``points``: on the surface, or on part ``part[i] >= 0`` of it."""
+    out = np.asarray(project(points), dtype=float).copy()
+    for k in np.unique(part[part >= 0]):
+        mine = part == k
+        out[mine] = parts[int(k)](points[mine])
+    return out
+
+
 def _minimise(problem: _Problem, z: np.ndarray, patience: int | None) -> tuple[np.ndarray, int]:
     """The paper's loop: L-BFGS on E_ε, then ε from the smallest determinant. Returns z and the L-BFGS iterations.
 
@@ -586,7 +599,7 @@ def foldover_free(
     around: int | None = None,
     volume_weight: float = 1.0,
     inside: TargetShape | None = None,
-    restricted: tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None = None,
+    restricted: Sequence[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] | None = None,
 ) -> Untangled:
     """Untangle and optimise ``vertices`` (n_v, 3, mm) of ``reference``'s cells so that no element folds.
 
@@ -605,8 +618,8 @@ def foldover_free(
     inside : the target whose inside the vertices not on the surface and the cell centres
         keep to (a penalty, see ``INSIDE_WEIGHT``; needed where the target is not convex); with
         ``around``, cells with their centre or a vertex outside are repaired like inverted ones
-    restricted : (ids, projection): surface vertices that slide only on a part of the surface,
-        and that part's closest points (e.g. a :class:`~archcad.mapping.BoundaryPlacement`'s
+    restricted : ((ids, projection), ...): surface vertices that slide only on a part of the
+        surface, and that part's closest points (e.g. a :class:`~archcad.mapping.BoundaryPlacement`'s
         vertices that left a flat cap, kept off it: :meth:`BoundaryPlacement.restriction`)
 
     The energy, the ε schedule and the sliding of surface vertices are described in
@@ -627,7 +640,7 @@ def _foldover_free(
     around: int | None,
     volume_weight: float,
     inside_target: TargetShape | None,
-    restricted: tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None = None,
+    restricted: Sequence[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] | None = None,
 ) -> Untangled:
     x = np.array(vertices, dtype=float)
     n_v = reference.n_vertices
@@ -650,21 +663,18 @@ def _foldover_free(
     project_normals = None
     if inside_target is not None and project is not None and project == inside_target.project:
         project_normals = inside_target.project_with_normals
-    part_of_surface = np.zeros(n_v, dtype=bool)
-    part_project: Callable[[np.ndarray], np.ndarray] | None = None
+    part_of_surface = np.full(n_v, -1, dtype=np.int64)  # which restricted part a vertex slides on
+    part_projects: list[Callable[[np.ndarray], np.ndarray]] = []
     if restricted is not None and project is not None:
-        ids, part_project = restricted
-        part_of_surface[np.asarray(ids, dtype=np.int64)] = True
-        part_of_surface &= on_surface
+        for ids, part_project in restricted:
+            ids = np.asarray(ids, dtype=np.int64)
+            part_of_surface[ids[on_surface[ids]]] = len(part_projects)
+            part_projects.append(part_project)
 
     def project_ids(points: np.ndarray, ids: np.ndarray) -> np.ndarray:
         """The closest points of (n, 3) ``points`` of the vertices ``ids`` on their part of the surface."""
         assert project is not None
-        out = np.asarray(project(points), dtype=float)
-        mine = part_of_surface[ids]
-        if part_project is not None and mine.any():
-            out[mine] = part_project(points[mine])
-        return out
+        return _project_parts(project, part_projects, part_of_surface[ids], points)
 
     def bad_cells(positions: np.ndarray) -> np.ndarray:
         return np.unique(elements.cell[_dets(elements, positions) <= DEGENERATE_CORNER])
@@ -693,7 +703,7 @@ def _foldover_free(
             assert project is not None
             moving = np.union1d(free, slide)
             problem = _Problem(elements, x, moving, slide, project, length, volume_weight, inside, project_normals)
-            problem.restrict(part_of_surface, part_project)
+            problem.restrict(part_of_surface, part_projects)
             z = x[moving].ravel() / length
             problem.mode = "penalty"
             for kappa in PENALTIES:

@@ -6,25 +6,27 @@ sharp rim: there it puts a vertex and all its edge neighbours in a cell (a corne
 that corner is flat, whatever the other vertices do. No local move of the untangler
 helps: a vertex sliding on the surface stays on the cap until it crosses the rim, where
 the projection folds. :func:`place_boundary` instead decides, for the whole boundary at
-once, which vertices belong to each cap and which to the side surface:
+once, which vertices belong to each cap and which to the rest of the surface:
 
 1. Every boundary vertex goes to its closest surface point; a vertex whose point lies
-   in a cap's plane belongs to that cap.
+   in a cap's plane (within its radius) belongs to that cap.
 2. While some corner is flat (a vertex and every edge neighbour of it in one cell on
-   one cap), a vertex of it leaves the cap for the side surface: of the corner's
-   vertices next to the side surface (along a boundary edge), the one that came from
+   one cap), a vertex of it leaves the cap for the nearest point off it
+   (:meth:`archcad.target.SharpFeatures.off_cap`: the side surface, or another face of a
+   box, where it is labelled again; a vertex leaves a cap once at most): of the corner's
+   vertices next to another region (along a boundary edge), the one that came from
    deepest inside, measured from the cap's plane. A cap with a flat corner none of whose
-   vertices is next to the side gives up its whole outer ring (the vertices next to the
-   side) in that round, so its part of the boundary shrinks from the rim towards the
-   corner without folding.
-3. A vertex left alone on a cap (in no boundary face wholly on it) leaves too: each cap
-   ends as a union of the template's boundary faces.
-4. A vertex that left a cap goes to the side surface (:attr:`archcad.target.SharpFeatures.side`)
-   at a height above the cap's plane harmonic on the boundary graph between the vertices
-   that stay on the cap (0) and those of the side (their own heights), and at least
-   ``SIDE_MARGIN`` boundary edges: the vertices keep their order across the rim and no
-   four of them share a plane. :meth:`BoundaryPlacement.restriction` tells the untangler
-   to keep them on the side (at least the margin off every cap) when they slide.
+   vertices is next to another region gives up its whole outer ring (its vertices next to
+   another region) in that round, so its part of the boundary shrinks from the rim
+   towards the corner without folding.
+3. A vertex left on a cap next to one that left it, in no boundary face wholly on the cap,
+   leaves too (it would stand alone among other regions, a spike into the rim).
+4. A vertex that left a cap goes to the nearest point off it at a height above the cap's
+   plane harmonic on the boundary graph between the vertices that stay on the cap (0) and
+   the others (their own heights), and at least ``SIDE_MARGIN`` boundary edges: the
+   vertices keep their order across the rim and no four of them share a plane.
+   :meth:`BoundaryPlacement.restriction` tells the untangler to keep them off that cap
+   (by the margin) when they slide.
 
 Every other vertex keeps its closest point, and a target without sharp features (or
 one where no corner would be flat) gets exactly the closest points: the old path, bit
@@ -49,7 +51,7 @@ from archcad.structure.template import Template
 if TYPE_CHECKING:
     import scipy.sparse as sp
 
-    from archcad.target import FlatCap, TargetShape
+    from archcad.target import FlatCap, SharpFeatures, TargetShape
 
 __all__ = ["BoundaryPlacement", "place_boundary"]
 
@@ -70,17 +72,18 @@ class BoundaryPlacement:
     points : (n_b, 3) float, mm
         The placed boundary vertices (in the order of the ``boundary`` ids), on the surface.
     flat_cells : int
-        Cells with every vertex on one cap after the closest-point snap (0: closest points kept).
+        Cells with a flat corner on a cap after the closest-point snap (0: closest points kept).
     left_caps : int
-        Vertices moved from a cap to the side surface.
+        Vertices moved off a cap (to the side surface, or on a box to another face).
     caps_placed : int
-        Caps that had a flat cell at their rim.
+        Caps that vertices left.
     inside_caps : int
         Flat cells left (no vertex of theirs could leave its cap), for the untangler.
     off_caps : (k,) int
         Template ids of the vertices that left a cap; they must stay off it.
-    side : (n, 3) -> (n, 3) or None
-        Their projection: onto the side surface, at least the margin from every cap's plane.
+    off : ((ids, projection), ...)
+        Per cap left, those vertices' ids and their projection: the surface at least the
+        margin off that cap's plane.
     """
 
     points: np.ndarray
@@ -89,13 +92,11 @@ class BoundaryPlacement:
     caps_placed: int = 0
     inside_caps: int = 0
     off_caps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    side: Callable[[np.ndarray], np.ndarray] | None = None
+    off: tuple[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]], ...] = ()
 
-    def restriction(self) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None:
+    def restriction(self) -> tuple[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]], ...] | None:
         """``restricted`` for :func:`~archcad.mapping.foldover_free`: the vertices that left a cap slide off it."""
-        if self.side is None or self.off_caps.size == 0:
-            return None
-        return self.off_caps, self.side
+        return self.off or None
 
     @property
     def applied(self) -> bool:
@@ -157,30 +158,42 @@ def _flat_groups(group: np.ndarray, v: np.ndarray, w: np.ndarray, label: np.ndar
 
 
 def _side_heights(
-    graph: sp.csr_matrix, snapped: np.ndarray, cap_label: np.ndarray, left: np.ndarray, caps: tuple[FlatCap, ...]
+    graph: sp.csr_matrix, points: np.ndarray, label: np.ndarray, left_from: np.ndarray, caps: tuple[FlatCap, ...]
 ) -> np.ndarray:
-    """(n_b,) float, mm: how far above its cap's plane every vertex that ``left`` it goes.
+    """(n_b,) float, mm: how far above the plane of the cap it left every vertex that left one goes.
 
-    Harmonic on the boundary graph between the vertices that stay on the cap (height 0)
-    and those of the side (their height above the cap's plane), so the vertices keep
+    Harmonic on the boundary graph between the vertices still on that cap (height 0) and
+    the others that did not leave it (their heights above its plane), so the vertices keep
     their order across the rim and take distinct heights (no four in one plane).
     """
     import scipy.sparse as sp
     from scipy.sparse.linalg import spsolve
 
-    heights = np.zeros(len(snapped))
+    heights = np.zeros(len(points))
     degree = np.asarray(graph.sum(axis=1)).ravel()
     laplacian = (sp.diags(degree) - graph).tocsr()
     for k, cap in enumerate(caps):
-        moved = np.flatnonzero(left & (cap_label == k))
+        moved = np.flatnonzero(left_from == k)
         if moved.size == 0:
             continue
-        fixed = np.flatnonzero(~left)
-        known = np.where(cap_label[fixed] == k, 0.0, (cap.centre - snapped[fixed]) @ cap.normal)
+        fixed = np.flatnonzero(left_from != k)
+        known = np.where(label[fixed] == k, 0.0, np.abs((points[fixed] - cap.centre) @ cap.normal))
         rhs = -(laplacian[moved][:, fixed] @ known)
         system = laplacian[moved][:, moved] + sp.eye(moved.size) * 1e-9 * float(degree.max())
         heights[moved] = np.atleast_1d(spsolve(system.tocsc(), rhs))
     return heights
+
+
+@dataclass(frozen=True)
+class _OffCap:
+    """The projection of a vertex that left cap ``cap``: the surface at least ``margin`` off its plane."""
+
+    features: SharpFeatures
+    cap: int
+    margin: float
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        return self.features.off_cap(points, self.cap, self.margin)
 
 
 def place_boundary(
@@ -188,8 +201,8 @@ def place_boundary(
 ) -> BoundaryPlacement:
     """Place ``template``'s ``boundary`` vertices (ids), now at ``positions`` (n_b, 3, mm), on ``target``'s surface.
 
-    The closest points, except where they would leave a cell flat on a cap of the
-    target's :meth:`~archcad.target.TargetShape.features`: see the module docstring.
+    The closest points, except where they would leave a corner of a cell flat on a cap of
+    the target's :meth:`~archcad.target.TargetShape.features`: see the module docstring.
     """
     boundary = np.asarray(boundary, dtype=np.int64)
     positions = np.asarray(positions, dtype=float)
@@ -202,13 +215,20 @@ def place_boundary(
     lo, hi = np.asarray(target.bounds, dtype=float)
     tol = PLANE_TOL * float(np.max(hi - lo))
     caps = features.caps
+
+    def cap_labels(points: np.ndarray) -> np.ndarray:
+        """(n,) the cap each surface point lies on (in its plane, within its radius), or -1."""
+        out = np.full(len(points), -1, dtype=np.int64)
+        for k, cap in enumerate(caps):
+            offset = points - cap.centre
+            on = (out == -1) & (np.abs(offset @ cap.normal) <= tol)
+            on &= np.linalg.norm(offset, axis=1) <= cap.radius + tol
+            out[on] = k
+        return out
+
     # Every template vertex's label: a cap k >= 0, the side (-1), or interior (-2).
     label = np.full(template.n_vertices, -2, dtype=np.int64)
-    label[boundary] = -1
-    for k, cap in enumerate(caps):
-        on = (label[boundary] == -1) & (np.abs((snapped - cap.centre) @ cap.normal) <= tol)
-        label[boundary[on]] = k
-    label0 = label[boundary].copy()
+    label[boundary] = cap_labels(snapped)
     group, v, w = _corners(template)
     flat = _flat_groups(group, v, w, label)
     if not flat.any():
@@ -216,6 +236,8 @@ def place_boundary(
     cell = template.face_cell[template.corner_face]
     flat_count = int(np.unique(cell[flat[group]]).size)
     graph = _boundary_graph(template, boundary)
+    coo = graph.tocoo()
+    margin = SIDE_MARGIN * float(np.median(np.linalg.norm(snapped[coo.row] - snapped[coo.col], axis=1)))
     local = np.full(template.n_vertices, -1, dtype=np.int64)
     local[boundary] = np.arange(boundary.size)
     depth = np.zeros(template.n_vertices)  # how deep inside its cap's plane a vertex came from
@@ -223,20 +245,35 @@ def place_boundary(
         on = label[boundary] == k
         depth[boundary[on]] = (cap.centre - positions[on]) @ cap.normal
     depth = np.round(depth / (DEPTH_TOL * float(np.max(hi - lo))))  # ties (symmetric starts) by id, in any frame
+    points = snapped.copy()
+    left_from = np.full(template.n_vertices, -1, dtype=np.int64)  # the cap a vertex left (once at most)
     cap_placed = np.zeros(len(caps), dtype=bool)
-    left_round = np.full(template.n_vertices, -1, dtype=np.int64)  # the round a vertex left its cap in
+
+    def leave(chosen: np.ndarray) -> None:
+        """The ``chosen`` vertices (n_v,) bool leave their caps, for the nearest point off each."""
+        for k in np.unique(label[chosen]):
+            mine = boundary[chosen[boundary] & (label[boundary] == k)]
+            points[local[mine]] = features.off_cap(positions[local[mine]], int(k), margin)
+            left_from[mine] = k
+        cap_placed[np.unique(label[chosen])] = True
+        label[boundary[chosen[boundary]]] = cap_labels(points[local[boundary[chosen[boundary]]]])
+
     inside = 0
-    for round_ in range(boundary.size):  # every round moves at least one vertex off a cap
+    for _ in range(boundary.size):  # every round moves at least one vertex off a cap
         flat = _flat_groups(group, v, w, label)
         if not flat.any():
             break
-        near_side = np.zeros(template.n_vertices, dtype=bool)
-        near_side[boundary] = (graph @ (label[boundary] == -1).astype(float)) > 0
-        # Candidates of a flat corner: its vertex and its neighbours, those next to the side.
+        # Next to another region: a neighbour along a boundary edge on the side or another cap.
+        near_other = np.zeros(template.n_vertices, dtype=bool)
+        for k in np.unique(label[boundary][label[boundary] >= 0]):
+            mine = label[boundary] == k
+            near_other[boundary[mine & ((graph @ (~mine).astype(float)) > 0)]] = True
+        movable = near_other & (left_from < 0)
+        # Candidates of a flat corner: its vertex and its neighbours, those next to another region.
         in_flat = flat[group]
         cand_group = np.concatenate([group[in_flat], group[in_flat]])
         cand_vertex = np.concatenate([v[in_flat], w[in_flat]])
-        keep = near_side[cand_vertex]
+        keep = movable[cand_vertex]
         reachable = np.zeros(flat.size, dtype=bool)
         reachable[cand_group[keep]] = True
         cand_group, cand_vertex = cand_group[keep], cand_vertex[keep]
@@ -245,53 +282,51 @@ def place_boundary(
             order = np.lexsort((cand_vertex, depth[cand_vertex], cand_group))  # deepest last per corner
             last = np.flatnonzero(np.r_[cand_group[order][1:] != cand_group[order][:-1], True])
             chosen[cand_vertex[order][last]] = True
-        # A flat corner wholly inside a cap: its cap gives up its outer ring to the side, so that
-        # the cap's part of the boundary shrinks towards the corner without folding.
+        # A flat corner wholly inside a cap: its cap gives up its outer ring, so that the cap's
+        # part of the boundary shrinks towards the corner without folding.
         deep_groups = np.flatnonzero(flat & ~reachable)
         first_vertex = np.zeros(flat.size, dtype=np.int64)
         first_vertex[group] = v
-        deep_caps = np.unique(label[first_vertex[deep_groups]])
-        for k in deep_caps:
-            chosen |= near_side & (label == k)
+        for k in np.unique(label[first_vertex[deep_groups]]):
+            chosen |= movable & (label == k)
         if not chosen.any():
             inside = int(np.unique(cell[flat[group]]).size)
             break
-        cap_placed[np.unique(label[chosen])] = True
-        label[chosen] = -1
-        left_round[chosen] = round_
-    # A vertex kept on a cap but in no boundary face wholly on it would stand alone among side
-    # vertices (a spike into the rim): it leaves too, until every cap is a union of faces.
+        leave(chosen)
+    # A vertex kept on a cap, next to one that left it, but in no boundary face wholly on the cap
+    # would stand alone among other regions (a spike into the rim): it leaves too.
     faces = np.flatnonzero(template.boundary_faces)
     face_of_corner = np.repeat(np.arange(faces.size), template.face_sizes[faces])
     corner_vertex = template.face_vertices[
         np.repeat(template.face_offsets[faces], template.face_sizes[faces]) + _ranks(template.face_sizes[faces])
     ]
-    while True:
-        lab = label[corner_vertex]
-        first = lab[np.r_[0, np.cumsum(template.face_sizes[faces])[:-1]]]
-        whole = np.bincount(face_of_corner, weights=lab != first[face_of_corner], minlength=faces.size) == 0
-        whole &= first >= 0
-        kept = np.zeros(template.n_vertices, dtype=bool)
-        kept[corner_vertex[whole[face_of_corner]]] = True
-        lone = (label >= 0) & ~kept
-        if not lone.any():
-            break
-        label[lone] = -1
-        left_round[lone] = round_ + 1
-    points = snapped.copy()
-    left = left_round[boundary] >= 0
-    if left.any():
-        coo = graph.tocoo()
-        edge = np.linalg.norm(snapped[coo.row] - snapped[coo.col], axis=1)
-        margin = SIDE_MARGIN * float(np.median(edge))
-        heights = _side_heights(graph, snapped, label0, left, caps)
-        points[left] = features.side(positions[left], np.maximum(heights[left], margin))
-        side_surface = features.side
-
-        def side(points: np.ndarray) -> np.ndarray:
-            return side_surface(points, margin)
-
-        return BoundaryPlacement(
-            points, flat_count, int(left.sum()), int(cap_placed.sum()), inside, boundary[left], side
-        )
-    return BoundaryPlacement(points, flat_count, int(left.sum()), int(cap_placed.sum()), inside)
+    if left_from.max() >= 0:
+        for _ in range(boundary.size):
+            lab = label[corner_vertex]
+            first = lab[np.r_[0, np.cumsum(template.face_sizes[faces])[:-1]]]
+            whole = np.bincount(face_of_corner, weights=lab != first[face_of_corner], minlength=faces.size) == 0
+            whole &= first >= 0
+            kept = np.zeros(template.n_vertices, dtype=bool)
+            kept[corner_vertex[whole[face_of_corner]]] = True
+            lone = (label >= 0) & ~kept & (left_from < 0)
+            # only where the cap shrank: next to a vertex that left the same cap
+            for k in np.unique(label[lone]):
+                gone = ((left_from == k)[boundary]).astype(float)
+                mine = lone[boundary] & (label[boundary] == k)
+                lone[boundary[mine & ~((graph @ gone) > 0)]] = False
+            if not lone.any():
+                break
+            leave(lone)
+    left = left_from[boundary] >= 0
+    if not left.any():
+        return BoundaryPlacement(points, flat_count, 0, 0, inside)
+    # Final heights above the cap each left, harmonic between those that stayed and the rest.
+    heights = _side_heights(graph, points, label[boundary], left_from[boundary], caps)
+    restricted = []
+    for k in np.unique(left_from[boundary][left]):
+        mine = left & (left_from[boundary] == k)
+        points[mine] = features.off_cap(positions[mine], int(k), np.maximum(heights[mine], margin))
+        restricted.append((boundary[mine], _OffCap(features, int(k), margin)))
+    return BoundaryPlacement(
+        points, flat_count, int(left.sum()), int(cap_placed.sum()), inside, boundary[left], tuple(restricted)
+    )

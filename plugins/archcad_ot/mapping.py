@@ -14,7 +14,7 @@ the extrusion's thickness.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -193,7 +193,7 @@ def _repair(
     vertices: np.ndarray,
     surface: np.ndarray,
     target: TargetShape,
-    restricted: tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]] | None = None,
+    restricted: Sequence[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Undo inversions the snapping caused (a closest point can jump across an edge of the target).
 

@@ -227,6 +227,52 @@ class Box(TargetShape):
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         return rng.uniform(-self.half, self.half, size=(n, 3))
 
+    def features(self) -> SharpFeatures | None:
+        """The six faces; every edge is sharp. Off a face means onto the four faces around it or the opposite one."""
+        h = self.half
+        caps = []
+        for axis in range(3):
+            for sign in (-1.0, 1.0):
+                normal = np.zeros(3)
+                normal[axis] = sign
+                others = [h[b] for b in range(3) if b != axis]
+                caps.append(FlatCap(h[axis] * normal, normal, float(np.hypot(*others))))
+
+        def off(points: np.ndarray, cap: int, margin: float | np.ndarray) -> np.ndarray:
+            p = as_points(points)
+            axis, sign = divmod(cap, 2)[0], (-1.0, 1.0)[cap % 2]
+            m = np.broadcast_to(np.minimum(np.asarray(margin, dtype=float), h[axis]), len(p))
+            # The allowed range along the cap's axis: at least m off its plane.
+            lo = np.where(sign > 0, -h[axis], -h[axis] + m)
+            hi = np.where(sign > 0, h[axis] - m, h[axis])
+            best = np.full(p.shape, np.nan)
+            best_d = np.full(len(p), np.inf)
+            for face in range(6):
+                if face == cap:
+                    continue
+                b, face_sign = divmod(face, 2)[0], (-1.0, 1.0)[face % 2]
+                q = np.clip(p, -h, h)
+                q[:, axis] = np.clip(p[:, axis], lo, hi)
+                q[:, b] = face_sign * h[b]
+                d = np.linalg.norm(q - p, axis=1)
+                better = d < best_d
+                best[better], best_d[better] = q[better], d[better]
+            return best
+
+        def side(points: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
+            # A box has no side off every face: off the face each point is nearest.
+            p = as_points(points)
+            nearest = np.argmin(h - np.abs(p) + 0.0 * p, axis=1)
+            cap = 2 * nearest + (p[np.arange(len(p)), nearest] > 0)
+            out = np.empty_like(p)
+            for k in np.unique(cap):
+                mine = cap == k
+                m = np.broadcast_to(np.asarray(margin, dtype=float), len(p))[mine]
+                out[mine] = off(p[mine], int(k), m)
+            return out
+
+        return SharpFeatures(tuple(caps), side, off)
+
     def __repr__(self) -> str:
         return f"Box(size={(2 * self.half).tolist()!r})"
 

@@ -66,7 +66,7 @@ SHELL = (
 )
 ON_SADDLES = (
     "its four equatorial prisms land with all six vertices on the {where} (saddle-shaped): 0 inverted and the "
-    "boundary on the surface, but their centres (vertex means) lie 0.01-0.3 mm outside, and no sliding brings "
+    "boundary on the surface, but their centres (vertex means) lie 0.28 mm outside, and no sliding brings "
     "them in without folding a neighbour"
 )
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
@@ -74,12 +74,11 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
         (mapping, "twisted prism", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="twisted sides"))
         for mapping in ("ot", "harmonic")
     },
-    ("ot", "hyperboloid", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="waist")),
     **{
         (mapping, "union", "#14 ball"): SHELL.format(
-            why="on the box's flat faces a shell cell must straddle an edge, onto another flat face; the union "
-            "describes no features (no placement), so the untangler keeps them valid by leaving vertices near, "
-            "not on, the surface"
+            why="on the box's flat faces a shell cell must straddle an edge; the placement moves vertices off a "
+            "face onto the next, but with a cube facing each face every face gives its ring away and the "
+            "untangler keeps the cells valid only by leaving vertices near, not on, the surface"
         )
         for mapping in ("ot", "harmonic")
     },

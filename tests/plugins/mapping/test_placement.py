@@ -7,6 +7,7 @@ from archcad_honeycombs import Honeycomb, HoneycombParams
 from archcad_shapes import analytic as A  # noqa: N812 - short alias for the shapes
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from targets import NAMED_TARGETS
 
 from archcad.context import Context
 from archcad.errors import MappingError
@@ -182,7 +183,7 @@ def test_a_pole_cube_wholly_inside_the_base_gets_the_base_to_itself_and_no_corne
     moved = np.flatnonzero(np.any(placed.points != CONE.project(start), axis=1))
     assert set(boundary[moved].tolist()) <= set(placed.off_caps.tolist()) and placed.left_caps == placed.off_caps.size
     assert np.all(placed.points[np.isin(boundary, placed.off_caps), 2] > -15 + 0.05)
-    ids, side = placed.restriction()
+    ((ids, side),) = placed.restriction()
     assert np.array_equal(ids, placed.off_caps)
     assert np.all(side(np.array([[0.0, 0.0, -20.0], [3.0, 0.0, -14.99]]))[:, 2] > -15 + 0.05)
     # What stays on the base is a union of whole boundary faces (no vertex alone among side ones).
@@ -226,3 +227,75 @@ def test_the_twisted_prisms_ends_are_caps_and_its_side_keeps_off_them():
     far = points[~kept]
     nearest = np.min(np.linalg.norm(far[:, None, :] - samples[None], axis=2), axis=1)
     assert np.all(np.linalg.norm(side[~kept] - far, axis=1) <= nearest + 1e-6)
+
+
+def test_a_boxs_faces_are_caps_and_off_one_face_is_the_nearest_point_of_the_others_by_the_margin():
+    box = A.Box([30, 20, 10])
+    features = box.features()
+    assert len(features.caps) == 6
+    assert np.allclose(
+        [c.centre for c in features.caps], [[-15, 0, 0], [15, 0, 0], [0, -10, 0], [0, 10, 0], [0, 0, -5], [0, 0, 5]]
+    )
+    points = np.random.default_rng(5).uniform(-18, 18, (300, 3))
+    grid = np.linspace(-1, 1, 41)
+    u, v = np.meshgrid(grid, grid)
+    for k, cap in enumerate(features.caps):
+        off = features.off_cap(points, k, 2.0)
+        assert np.max(np.linalg.norm(box.project(off) - off, axis=1)) < 1e-12
+        assert np.all(np.abs((off - cap.centre) @ cap.normal) >= 2.0 - 1e-12)
+        # No sampled point of the surface off the face by the margin is nearer.
+        samples = []
+        for j, other in enumerate(features.caps):
+            if j == k:
+                continue
+            axes = [a for a in range(3) if other.normal[a] == 0]
+            s = np.tile(other.centre, (u.size, 1))
+            s[:, axes[0]] = u.ravel() * box.half[axes[0]]
+            s[:, axes[1]] = v.ravel() * box.half[axes[1]]
+            samples.append(s[np.abs((s - cap.centre) @ cap.normal) >= 2.0])
+        samples = np.concatenate(samples)
+        nearest = np.min(np.linalg.norm(points[:, None] - samples[None], axis=2), axis=1)
+        assert np.all(np.linalg.norm(off - points, axis=1) <= nearest + 1e-9)
+
+
+def test_a_unions_caps_are_its_parts_and_off_a_cap_stays_on_the_unions_surface():
+    union = NAMED_TARGETS["union"]  # a 30 x 15 x 15 box and a sphere of radius 10 at its x = 15 end
+    features = union.features()
+    assert len(features.caps) == 6  # the box's faces; the sphere has none
+    points = np.random.default_rng(7).uniform([-20, -12, -12], [28, 12, 12], (300, 3))
+    for k, cap in enumerate(features.caps):
+        off = features.off_cap(points, k, 1.0)
+        assert np.max(np.abs(union.signed_distance(off))) < 1e-9
+        # Off the plane by the margin, except near the sphere, where the box's faces are covered and
+        # the sphere's points nearest the plane may lie within the margin (a few percent of the points)
+        distance = np.abs((off - cap.centre) @ cap.normal)
+        short = distance < 1.0 - 1e-6
+        sphere = union.shapes[1]
+        assert np.mean(short) < 0.05 and np.all(np.abs(sphere.signed_distance(off[short])) < 1e-6)
+
+
+def test_features_without_off_leave_a_cap_for_the_side_and_a_moved_box_moves_its_off():
+    assert FRUSTUM.features().off is None
+    points = np.array([[0.0, 0.0, -14.0], [3.0, 1.0, 14.5]])
+    features = FRUSTUM.features()
+    assert np.array_equal(features.off_cap(points, 0, 1.0), features.side(points, 1.0))
+    rotation = rotation_matrix([10.0, 20.0, 30.0])
+    box = A.Box([30, 20, 10])
+    moved = Transformed(box, rotation=rotation, translation=[1.0, 2.0, 3.0])
+    there = moved.features().off_cap(points @ rotation.T + [1.0, 2.0, 3.0], 3, 2.0)
+    here = box.features().off_cap(points, 3, 2.0)
+    assert np.allclose(there, here @ rotation.T + [1.0, 2.0, 3.0])
+
+
+def test_a_block_of_1_maps_onto_a_cube_with_its_corner_tetrahedra_across_the_edges():
+    from archcad_harmonic.mapping import Harmonic, HarmonicParams
+
+    from archcad.structure.quality import mapping_quality
+
+    template = Honeycomb().build(HoneycombParams(number=1, repeat=(2, 2, 2), edge=10), Context())
+    cube = A.Box([30, 30, 30])
+    result = Harmonic().map(template, cube, HarmonicParams(), Context())
+    q = mapping_quality(template, result.template, cube)
+    assert result.details["placement"]["left_caps"] > 0
+    assert q.inverted_cells == 0 and q.min_scaled_jacobian > 0
+    assert q.boundary_distance_max < 1e-6 * 30 and q.vertices_outside == 0 and q.cell_centres_outside == 0
