@@ -90,23 +90,37 @@ def _with(vertices, boundary, points):
     return out
 
 
-@settings(max_examples=25, deadline=None)
+SHAPES = {
+    "cone": CONE,
+    "frustum": FRUSTUM,
+    "hyperboloid": HYPERBOLOID,
+    "twisted prism": A.TwistedPrism(4, 15, 30, 45),
+    "box": A.Box([30, 20, 30]),
+}
+
+
+@settings(max_examples=40, deadline=None)
 @given(
-    shape=st.sampled_from(["cone", "frustum", "hyperboloid"]),
+    shape=st.sampled_from(sorted(SHAPES)),
     squash=st.floats(0.3, 1.0),
     lift=st.floats(-3.0, 3.0),
     seed=st.integers(0, 2**31 - 1),
 )
-def test_no_cell_is_left_flat_on_a_cap_and_every_vertex_is_on_the_surface(block, shape, squash, lift, seed):
+def test_no_corner_is_left_flat_on_a_cap_and_every_vertex_is_on_the_surface(block, shape, squash, lift, seed):
     template, boundary = block
-    target = {"cone": CONE, "frustum": FRUSTUM, "hyperboloid": HYPERBOLOID}[shape]
+    target = SHAPES[shape]
     fitted, start = _squashed_start(template, boundary, target, squash)
     start = start + np.array([0.0, 0.0, lift]) + np.random.default_rng(seed).normal(0.0, 1.0, start.shape)
     placed = place_boundary(template, boundary, start, target)
     assert np.max(np.linalg.norm(target.project(placed.points) - placed.points, axis=1)) < 1e-9 * SIZE
-    # Only a cell wholly inside a cap (no vertex next to the side) may stay flat, and it is counted.
-    assert len(_flat_on_a_cap(template, boundary, _with(fitted, boundary, placed.points), target)) == placed.inside_caps
+    # A flat corner is left only where no vertex of it could leave its cap, and then counted.
+    flat = _flat_corners(template, boundary, _with(fitted, boundary, placed.points), target)
+    assert bool(flat) == (placed.inside_caps > 0)
     assert placed.applied == (placed.left_caps > 0) and placed.inside_caps <= placed.flat_cells
+    # The vertices that left a cap are off its plane by the margin at least.
+    for ids, off in placed.restriction() or ():
+        mine = np.isin(boundary, ids)
+        assert np.allclose(off(placed.points[mine]), placed.points[mine], atol=1e-9 * SIZE)
     if not placed.applied:
         assert np.array_equal(placed.points, target.project(start))
 
