@@ -258,7 +258,6 @@ def place_boundary(
         cap_placed[np.unique(label[chosen])] = True
         label[boundary[chosen[boundary]]] = cap_labels(points[local[boundary[chosen[boundary]]]])
 
-    inside = 0
     for _ in range(boundary.size):  # every round moves at least one vertex off a cap
         flat = _flat_groups(group, v, w, label)
         if not flat.any():
@@ -290,7 +289,6 @@ def place_boundary(
         for k in np.unique(label[first_vertex[deep_groups]]):
             chosen |= movable & (label == k)
         if not chosen.any():
-            inside = int(np.unique(cell[flat[group]]).size)
             break
         leave(chosen)
     # A vertex kept on a cap, next to one that left it, but in no boundary face wholly on the cap
@@ -317,6 +315,8 @@ def place_boundary(
             if not lone.any():
                 break
             leave(lone)
+    # Cells still with a flat corner (none of its vertices could leave), counted for the report.
+    inside = int(np.unique(cell[_flat_groups(group, v, w, label)[group]]).size)
     left = left_from[boundary] >= 0
     if not left.any():
         return BoundaryPlacement(points, flat_count, 0, 0, inside)
