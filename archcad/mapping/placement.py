@@ -78,7 +78,8 @@ class BoundaryPlacement:
     caps_placed : int
         Caps that vertices left.
     inside_caps : int
-        Flat cells left (no vertex of theirs could leave its cap), for the untangler.
+        Cells left with a flat corner (no vertex of it could leave its cap), for the untangler;
+        on a box a vertex that left one face for the next can leave one there.
     off_caps : (k,) int
         Template ids of the vertices that left a cap; they must stay off it.
     off : ((ids, projection), ...)

@@ -228,7 +228,10 @@ class Box(TargetShape):
         return rng.uniform(-self.half, self.half, size=(n, 3))
 
     def features(self) -> SharpFeatures | None:
-        """The six faces; every edge is sharp. Off a face means onto the four faces around it or the opposite one."""
+        """The six faces; every edge is sharp. Off a face: onto the four faces around it or the opposite one.
+
+        A box has no surface off every face, so its ``side`` is off the face nearest each point.
+        """
         h = self.half
         caps = []
         for axis in range(3):
@@ -260,9 +263,8 @@ class Box(TargetShape):
             return best
 
         def side(points: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
-            # A box has no side off every face: off the face each point is nearest.
             p = as_points(points)
-            nearest = np.argmin(h - np.abs(p) + 0.0 * p, axis=1)
+            nearest = np.argmin(h - np.abs(p), axis=1)
             cap = 2 * nearest + (p[np.arange(len(p)), nearest] > 0)
             out = np.empty_like(p)
             for k in np.unique(cap):

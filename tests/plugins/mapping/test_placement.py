@@ -116,7 +116,9 @@ def test_no_corner_is_left_flat_on_a_cap_and_every_vertex_is_on_the_surface(bloc
     # A flat corner is left only where no vertex of it could leave its cap, and then counted.
     flat = _flat_corners(template, boundary, _with(fitted, boundary, placed.points), target)
     assert bool(flat) == (placed.inside_caps > 0)
-    assert placed.applied == (placed.left_caps > 0) and placed.inside_caps <= placed.flat_cells
+    assert placed.applied == (placed.left_caps > 0)
+    if target.features().off is None:  # every move goes to the side, where no corner is flat
+        assert placed.inside_caps <= placed.flat_cells
     # The vertices that left a cap are off its plane by the margin at least.
     for ids, off in placed.restriction() or ():
         mine = np.isin(boundary, ids)
