@@ -83,8 +83,9 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
         for mapping in ("ot", "harmonic")
     },
     ("ot", "mesh", "#14 ball"): SHELL.format(
-        why="the capsule's STL facets are flat and the mesh describes no features: the transport map puts shell "
-        "cells flat on them and the untangler leaves vertices near, not on, the surface"
+        why="the transport map puts the eight shell cells at the ball's equator onto the capsule's faceted "
+        "cylinder, every vertex on its flat facets (8 inverted after the snap), and a mesh describes no "
+        "features: the untangler leaves vertices near, not on, the surface"
     ),
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
