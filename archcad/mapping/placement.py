@@ -128,13 +128,6 @@ def _corners(template: Template) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return group.ravel(), v, w
 
 
-def _ranks(sizes: np.ndarray) -> np.ndarray:
-    """0, 1, ..., size - 1 for every size in turn."""
-    starts = np.repeat(np.cumsum(sizes) - sizes, sizes)
-    ranks: np.ndarray = np.arange(int(sizes.sum())) - starts
-    return ranks
-
-
 def _boundary_graph(template: Template, boundary: np.ndarray) -> sp.csr_matrix:
     """(n_b, n_b) 0/1 adjacency of the boundary vertices along the edges of boundary faces."""
     import scipy.sparse as sp
@@ -294,17 +287,17 @@ def place_boundary(
         leave(chosen)
     # A vertex kept on a cap, next to one that left it, but in no boundary face wholly on the cap
     # would stand alone among other regions (a spike into the rim): it leaves too.
-    faces = np.flatnonzero(template.boundary_faces)
-    face_of_corner = np.repeat(np.arange(faces.size), template.face_sizes[faces])
-    corner_vertex = template.face_vertices[
-        np.repeat(template.face_offsets[faces], template.face_sizes[faces]) + _ranks(template.face_sizes[faces])
-    ]
+    on_boundary_face = template.boundary_faces[template.corner_face]
+    face_of_corner = template.corner_face[on_boundary_face]
+    corner_vertex = template.face_vertices[on_boundary_face]
     if left_from.max() >= 0:
         for _ in range(boundary.size):
             lab = label[corner_vertex]
-            first = lab[np.r_[0, np.cumsum(template.face_sizes[faces])[:-1]]]
-            whole = np.bincount(face_of_corner, weights=lab != first[face_of_corner], minlength=faces.size) == 0
-            whole &= first >= 0
+            lowest = np.full(template.n_faces, np.iinfo(np.int64).max)
+            highest = np.full(template.n_faces, -3)
+            np.minimum.at(lowest, face_of_corner, lab)
+            np.maximum.at(highest, face_of_corner, lab)
+            whole = (lowest == highest) & (lowest >= 0)  # a boundary face wholly on one cap
             kept = np.zeros(template.n_vertices, dtype=bool)
             kept[corner_vertex[whole[face_of_corner]]] = True
             lone = (label >= 0) & ~kept & (left_from < 0)

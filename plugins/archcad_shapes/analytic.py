@@ -243,7 +243,8 @@ class Box(TargetShape):
 
         def off(points: np.ndarray, cap: int, margin: float | np.ndarray) -> np.ndarray:
             p = as_points(points)
-            axis, sign = divmod(cap, 2)[0], (-1.0, 1.0)[cap % 2]
+            axis, positive = divmod(cap, 2)
+            sign = 1.0 if positive else -1.0
             m = np.broadcast_to(np.minimum(np.asarray(margin, dtype=float), h[axis]), len(p))
             # The allowed range along the cap's axis: at least m off its plane.
             lo = np.where(sign > 0, -h[axis], -h[axis] + m)
@@ -253,10 +254,10 @@ class Box(TargetShape):
             for face in range(6):
                 if face == cap:
                     continue
-                b, face_sign = divmod(face, 2)[0], (-1.0, 1.0)[face % 2]
+                b, face_positive = divmod(face, 2)
                 q = np.clip(p, -h, h)
                 q[:, axis] = np.clip(p[:, axis], lo, hi)
-                q[:, b] = face_sign * h[b]
+                q[:, b] = h[b] if face_positive else -h[b]
                 d = np.linalg.norm(q - p, axis=1)
                 better = d < best_d
                 best[better], best_d[better] = q[better], d[better]

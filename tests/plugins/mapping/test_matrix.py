@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from archcad_harmonic.mapping import Harmonic, HarmonicParams
-from archcad_honeycombs import Honeycomb, HoneycombParams
+from archcad_honeycombs import Honeycomb
 from archcad_ot.mapping import OptimalTransport, OTParams
-from targets import NAMED_TARGETS, capsule_mesh
+from targets import MATRIX_BLOCKS, MATRIX_RINGS, NAMED_TARGETS, capsule_mesh
 
 from archcad.context import Context
 from archcad.structure.quality import mapping_quality
@@ -28,28 +28,8 @@ ANALYTIC = NAMED_TARGETS
 TARGETS = [*ANALYTIC, "mesh"]
 
 
-def _ring(number: int, across: int) -> HoneycombParams:
-    """A ring with ``across`` cells of 10 mm across the tube, in the torus's proportions (hole : tube 1 : 2)."""
-    width = 10.0 * across
-    ring = {"inner_radius": width / 2, "outer_radius": 1.5 * width, "height": width}
-    return HoneycombParams(number=number, ring=ring, edge=10, max_cells=5000)
-
-
-BLOCKS = {
-    "#22 3^3": HoneycombParams(number=22, repeat=(3, 3, 3), edge=10),
-    "#22 4^3": HoneycombParams(number=22, repeat=(4, 4, 4), edge=10),
-    "#22 5^3": HoneycombParams(number=22, repeat=(5, 5, 5), edge=10),
-    "#1 2^3": HoneycombParams(number=1, repeat=(2, 2, 2), edge=10),
-    "#14 ball": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10),
-    "#14 ball, no shell cells": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10, shell_cells="drop"),
-}
-RINGS = {
-    "#22 ring 2": _ring(22, 2),
-    "#22 ring 3": _ring(22, 3),
-    "#22 ring 4": _ring(22, 4),
-    "#1 ring 2": _ring(1, 2),
-    "#14 ring 2": _ring(14, 2),
-}
+BLOCKS = MATRIX_BLOCKS
+RINGS = MATRIX_RINGS
 FAST = {
     ("harmonic", target, "#22 3^3") for target in ("sphere", "ellipsoid", "cone", "frustum", "hyperboloid", "union")
 } | {
