@@ -41,18 +41,20 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from archcad_harmonic.mapping import Harmonic, HarmonicParams
 from archcad_honeycombs import Honeycomb, HoneycombParams
 from archcad_ot.mapping import OptimalTransport, OTParams
-from archcad_shapes import analytic
 from archcad_shapes.analytic import Sphere
 
 from archcad.context import Context
 from archcad.mapping import align, boundary_vertices, harmonic_interior
 from archcad.structure.quality import mapping_quality
-from archcad.target import Transformed, Union
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the test matrix's cases, one definition
+from targets import MATRIX_BLOCKS, MATRIX_RINGS, NAMED_TARGETS, capsule_mesh, named_targets
 
 BASELINE = {
     "tool": "geogram Newton (paper's tool), no snapping",
@@ -115,16 +117,8 @@ def main(counts: list[int]) -> None:
             )
 
 
-TARGETS = {
-    "sphere": analytic.Sphere(30),
-    "ellipsoid": analytic.Ellipsoid([36, 26, 22]),
-    "cone": analytic.Revolution([-30, 30], [30, 0], "cone"),
-    "frustum": analytic.Revolution([-30, 30], [30, 12], "frustum"),
-    "hyperboloid": analytic.Hyperboloid(16, 28, 60),
-    "twisted prism": analytic.TwistedPrism(4, 30, 60, 45),
-    "torus": analytic.Torus(28, 14),
-    "union": Union([analytic.Box([60, 30, 30]), Transformed(analytic.Sphere(20), translation=[30, 0, 0])]),
-}
+TARGETS = named_targets(2.0)
+"""The named targets at about 60 mm (twice the test matrix's)."""
 FOLDOVER_TARGET = {"seconds_1000_cells": 10.0, "inverted": 0, "boundary_max": 1e-6}
 
 
@@ -178,6 +172,9 @@ def foldover() -> None:
     for n in (3, 4):
         block = Honeycomb().build(HoneycombParams(number=22, repeat=(n, n, n), edge=10), Context())
         for label, target in TARGETS.items():
+            if label == "torus":  # a block is refused there (genus 1): the matrix maps rings onto it
+                print(f"{label:>14} {block.n_cells:>5}  a block onto a torus is refused (mapping check_topology)")
+                continue
             rows = {name: _measure(name, block, target) for name in MAPPINGS}
             for r in rows.values():
                 print(_row(label, block.n_cells, r), flush=True)
@@ -205,59 +202,25 @@ def foldover() -> None:
 
 
 MATRIX_TARGETS = {
-    "sphere": lambda: analytic.Sphere(15),
-    "ellipsoid": lambda: analytic.Ellipsoid([18, 13, 11]),
-    "cone": lambda: analytic.Revolution([-15, 15], [15, 0], "cone"),
-    "frustum": lambda: analytic.Revolution([-15, 15], [15, 6], "frustum"),
-    "hyperboloid": lambda: analytic.Hyperboloid(8, 14, 30),
-    "twisted prism": lambda: analytic.TwistedPrism(4, 15, 30, 45),
-    "torus": lambda: analytic.Torus(14, 7),
-    "union": lambda: Union([analytic.Box([30, 15, 15]), Transformed(analytic.Sphere(10), translation=[15, 0, 0])]),
+    **{label: (lambda label=label: NAMED_TARGETS[label]) for label in NAMED_TARGETS},
     "mesh": lambda: _capsule_mesh(),
 }
-"""The targets of the test matrix (about 30 mm; the same as tests/targets.py and a capsule mesh)."""
+"""The targets of the test matrix (tests/targets.py) and its capsule mesh."""
 
 
 def _capsule_mesh():
-    """A mesh-file target: a capsule (radius 9 mm, 12 mm between the caps' centres) written as STL and read back."""
+    """The matrix's mesh-file target, written into a temporary folder and read back."""
     import tempfile
     from pathlib import Path
 
-    import trimesh
-    from archcad_shapes.meshes import load_mesh
-
     with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "capsule.stl"
-        trimesh.creation.capsule(height=12.0, radius=9.0, count=[24, 24]).export(path)
-        return load_mesh(path, "target.params.file")
-
-
-def _ring(number: int, across: int) -> HoneycombParams:
-    """A ring of #``number`` with ``across`` cells of 10 mm across the tube, the proportions of the 14/7 torus."""
-    width = 10.0 * across
-    ring = {"inner_radius": width / 2, "outer_radius": 1.5 * width, "height": width}
-    return HoneycombParams(number=number, ring=ring, edge=10, max_cells=5000)
+        return capsule_mesh(Path(folder))
 
 
 def matrix_templates(torus: bool) -> dict[str, HoneycombParams]:
     """The templates of the matrix: #22 blocks of 3^3, 4^3, 5^3, #1 2^3 and a #14 ball, with and without
     its shell cells (rings for the torus)."""
-    if torus:
-        return {
-            "#22 ring 2": _ring(22, 2),
-            "#22 ring 3": _ring(22, 3),
-            "#22 ring 4": _ring(22, 4),
-            "#1 ring 2": _ring(1, 2),
-            "#14 ring 2": _ring(14, 2),
-        }
-    return {
-        "#22 3^3": HoneycombParams(number=22, repeat=(3, 3, 3), edge=10),
-        "#22 4^3": HoneycombParams(number=22, repeat=(4, 4, 4), edge=10),
-        "#22 5^3": HoneycombParams(number=22, repeat=(5, 5, 5), edge=10),
-        "#1 2^3": HoneycombParams(number=1, repeat=(2, 2, 2), edge=10),
-        "#14 ball": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10),
-        "#14 ball, no shell cells": HoneycombParams(number=14, ball={"radius": 20.0}, edge=10, shell_cells="drop"),
-    }
+    return MATRIX_RINGS if torus else MATRIX_BLOCKS
 
 
 def _harmonic_timed(block, target) -> dict:
