@@ -35,15 +35,18 @@ update ε after every minimisation by the paper's rule: with ``σ = max(1 - E/E_
 1/10)``, ``μ = (1 - σ) χ(D_min, ε)``: ``ε ← 2 sqrt(μ (μ - D_min))`` while ``D_min < μ``,
 else ``ε ← 1e-12`` (the barrier); stop when every element is positive and the energy
 changes by less than ``1e-5`` relative. Gradients come from the closed forms
-``∂ det/∂c_j`` (cross products of J's columns) and one sparse matrix that maps
-vertex positions to every element's Jacobian; no Python loop over elements.
+``∂ det/∂c_j`` (cross products of J's columns). One sparse matrix maps the vertex
+positions to the elements' points (the vertices and the cell and face centres they
+share); the energy and its gradient with respect to the points are one compiled loop
+over the elements (:mod:`archcad.mapping.energy`), and the transposed matrix takes the
+gradient back to the vertices.
 
 **The surface.** Vertices on the target surface (``surface``) are held first. Where
 that leaves cells inverted (an element made of held vertices only, such as a cube's
 corner vertex and its three neighbours all projected onto the flat end of a cone,
 cannot be repaired by the others), the surface vertices of the inverted cells (then
 also of the cells one and two face-neighbours away, then all) *slide* along the
-surface: first with a soft penalty ``κ |y - P(y)|² / L²`` (κ = 100, then 1000; ``P``
+surface: first with a soft penalty ``κ |y - P(y)|² / L²`` (κ = 100, 1000, then 10,000; ``P``
 the closest-point projection, whose gradient is ``2 (y - P(y))``; ``L`` a cell's
 size), which lets a vertex leave a feature onto which the projection collapses
 several (an apex, an edge); then exactly on it: the vertex is at ``P(y)`` of a free
@@ -55,7 +58,7 @@ surface held. Every surface vertex ends exactly where ``project`` puts it. A sta
 a wider one follows gives up after ``PATIENCE`` updates of ε that leave an element
 not positive.
 
-scipy is imported by :func:`foldover_free`, so importing this module stays light.
+scipy and numba (the energy kernel) are imported on use, so importing this module stays light.
 """
 
 from __future__ import annotations
@@ -95,7 +98,7 @@ FD_STEP = 1e-7
 """Step of the finite differences of the projection, in units of a cell's size."""
 HOLD = 1.0
 """Weight of |y - P(y)|^2 / L^2 that keeps a sliding vertex's free variable y near the surface."""
-PENALTIES = (1e2, 1e3)
+PENALTIES = (1e2, 1e3, 1e4)
 """κ of the soft surface penalty that lets sliding vertices leave a collapsed feature first."""
 INSIDE_WEIGHTS = (1e2, 1e6)
 """κ of the penalty ``κ max(d + m, 0)^2 / L^2`` on free vertices and cell centres at signed distance d: the
@@ -171,14 +174,19 @@ class Untangled:
 
 @dataclass(frozen=True, eq=False)
 class _Elements:
-    """Every element's Jacobian as one sparse map of the vertex positions.
+    """Every element as four points, each a fixed combination of the vertex positions.
 
-    ``jacobian`` is (3 n_t, n_v): row ``j n_t + t`` gives column ``j`` of ``J_t``
-    (a 3-vector: the row times the (n_v, 3) positions). ``cell`` (n_t,) int,
-    ``weight`` (n_t,) float.
+    ``points`` (n_p, n_v) sparse: the points the elements use (the vertices, the cell and
+    face centres, the means of corners' other neighbours) as rows over the vertices;
+    ``corners`` (n_t, 4) int: element ``t``'s points ``p_0 .. p_3`` (rows of ``points``);
+    ``inverse`` (n_t, 3, 3): ``R_t^{-1}``, so ``J_t = [p_1 - p_0, p_2 - p_0, p_3 - p_0] R_t^{-1}``.
+    A cell's centre is shared by all its elements: it is computed once, not once per element.
+    ``cell`` (n_t,) int, ``weight`` (n_t,) float.
     """
 
-    jacobian: sp.csr_matrix
+    points: sp.csr_matrix
+    corners: np.ndarray
+    inverse: np.ndarray
     cell: np.ndarray
     weight: np.ndarray
 
@@ -186,9 +194,15 @@ class _Elements:
     def size(self) -> int:
         return len(self.cell)
 
+    def moved_by(self, ids: np.ndarray) -> np.ndarray:
+        """(n_t,) bool: the elements with a point that depends on one of the vertices ``ids``."""
+        depends = np.diff(self.points.tocsc()[:, ids].tocsr().indptr) > 0
+        moved: np.ndarray = depends[self.corners].any(axis=1)
+        return moved
 
-def _point_rows(template: Template) -> tuple[list[sp.csr_matrix], np.ndarray]:
-    """The four corner points of every element as sparse rows over the vertices, and each element's cell."""
+
+def _point_rows(template: Template) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
+    """The points of the elements as sparse rows over the vertices, every element's four points and its cell."""
     import scipy.sparse as sp
 
     n_v = template.n_vertices
@@ -206,46 +220,51 @@ def _point_rows(template: Template) -> tuple[list[sp.csr_matrix], np.ndarray]:
     cell_mean = sp.csr_matrix((1.0 / counts[key_cell], (key_cell, key_vertex)), shape=(template.n_cells, n_v))
     sizes = template.face_sizes
     face_mean = sp.csr_matrix((1.0 / sizes[face], (face, fv)), shape=(template.n_faces, n_v))
-    fan = [cell_mean[cell], face_mean[face], eye[fv], eye[fv[nxt]]]
     # Corner tetrahedra (v, u, w, x): x the mean of v's other edge neighbours in the cell.
     group_keys, group = np.unique(cell * n_v + fv, return_inverse=True)
     group = group.ravel()
     degree = np.bincount(group)
     if np.any(degree < 3):
         raise MappingError("template: a cell vertex has fewer than three edges; cells must be closed polyhedra")
-    neighbours = sp.csr_matrix((np.ones(fv.size), (group, fv[nxt])), shape=(group_keys.size, n_v))
-    others = (neighbours[group] - eye[fv[prev]] - eye[fv[nxt]]).multiply(1.0 / (degree[group] - 2)[:, None])
     # Where three faces meet, the three face corners give the same tetrahedron: keep one.
     first = np.zeros(fv.size, dtype=bool)
     first[np.unique(group, return_index=True)[1]] = True
     keep = np.flatnonzero(first | (degree[group] != 3))
-    corner = [eye[fv[keep]], eye[fv[prev[keep]]], eye[fv[nxt[keep]]], sp.csr_matrix(others)[keep]]
-    points = [sp.vstack([f, c], format="csr") for f, c in zip(fan, corner, strict=True)]
-    return points, np.concatenate([cell, cell[keep]])
+    neighbours = sp.csr_matrix((np.ones(fv.size), (group, fv[nxt])), shape=(group_keys.size, n_v))
+    g = group[keep]
+    others = (neighbours[g] - eye[fv[prev[keep]]] - eye[fv[nxt[keep]]]).multiply(1.0 / (degree[g] - 2)[:, None])
+    others = sp.csr_matrix(others)
+    others.eliminate_zeros()
+    points = sp.vstack([eye, cell_mean, face_mean, others], format="csr")
+    at_cell, at_face, at_other = n_v, n_v + template.n_cells, n_v + template.n_cells + template.n_faces
+    fan = np.stack([at_cell + cell, at_face + face, fv, fv[nxt]], axis=1)
+    corner = np.stack([fv[keep], fv[prev[keep]], fv[nxt[keep]], at_other + np.arange(keep.size)], axis=1)
+    return points, np.concatenate([fan, corner]), np.concatenate([cell, cell[keep]])
+
+
+def _edge_matrices(corners: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """(n, 3, 3): column ``k`` of entry ``t`` is ``p_{k+1} - p_0`` of element ``t``'s points at ``positions``."""
+    p = positions[corners]
+    edges: np.ndarray = (p[:, 1:] - p[:, :1]).transpose(0, 2, 1)
+    return edges
 
 
 def _elements(template: Template, scale: float) -> _Elements:
     """The elements of ``template`` with reference shapes from its own vertices, scaled by ``scale``."""
-    import scipy.sparse as sp
-
-    points, cell = _point_rows(template)
-    edges = [(p - points[0]).tocsr() for p in points[1:]]
+    points, corners, cell = _point_rows(template)
     n_fan = template.face_vertices.size
-    ref = np.stack([e @ template.vertices for e in edges], axis=2) * scale  # (n_t, 3, 3): columns are edges
+    ref = _edge_matrices(corners, points @ template.vertices) * scale
     volume = np.linalg.det(ref)
     if not np.all(volume > 0):
         raise MappingError(
             "template: the reference template has inverted or flat cells (a fan or corner tetrahedron of "
             "non-positive volume); the reference template must be valid"
         )
-    inv = np.linalg.inv(ref)  # J = D R^-1: column j of J is sum_k D[:, k] inv[k, j]
-    columns = [
-        sum((sp.diags(inv[:, k, j]) @ edges[k] for k in range(3)), sp.csr_matrix(edges[0].shape)) for j in range(3)
-    ]
     weight = np.empty(len(cell))
     weight[:n_fan] = volume[:n_fan] / volume[:n_fan].mean()
     weight[n_fan:] = volume[n_fan:] / volume[n_fan:].mean()
-    return _Elements(sp.vstack(columns, format="csr"), cell, 0.5 * weight)
+    inverse = np.ascontiguousarray(np.linalg.inv(ref))
+    return _Elements(points, np.ascontiguousarray(corners, dtype=np.int64), inverse, cell, 0.5 * weight)
 
 
 def _chi(det: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -255,42 +274,24 @@ def _chi(det: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     return chi, chi / root
 
 
-def _cofactors(j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """det J and ∂ det J / ∂ J for ``j`` (3, 3, n): entry [i, k] of every J."""
-    (a0, b0, c0), (a1, b1, c1), (a2, b2, c2) = j  # columns a, b, c of J
-    g = np.empty_like(j)
-    g[0, 0], g[1, 0], g[2, 0] = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0  # b x c
-    g[0, 1], g[1, 1], g[2, 1] = c1 * a2 - c2 * a1, c2 * a0 - c0 * a2, c0 * a1 - c1 * a0  # c x a
-    g[0, 2], g[1, 2], g[2, 2] = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0  # a x b
-    det = a0 * g[0, 0] + a1 * g[1, 0] + a2 * g[2, 0]
-    return det, g
+def _det(j: np.ndarray) -> np.ndarray:
+    """det of every (3, 3) matrix of ``j`` (n, 3, 3), in closed form."""
+    det: np.ndarray = (
+        j[:, 0, 0] * (j[:, 1, 1] * j[:, 2, 2] - j[:, 2, 1] * j[:, 1, 2])
+        + j[:, 1, 0] * (j[:, 2, 1] * j[:, 0, 2] - j[:, 0, 1] * j[:, 2, 2])
+        + j[:, 2, 0] * (j[:, 0, 1] * j[:, 1, 2] - j[:, 1, 1] * j[:, 0, 2])
+    )
+    return det
 
 
-def _energy(j: np.ndarray, eps: float, lam: float, weight: np.ndarray) -> tuple[float, np.ndarray]:
-    """Σ w f_ε(J) and its gradient (3, 3, n) with respect to every J (3, 3, n)."""
-    det, g = _cofactors(j)
-    trace = np.einsum("ikt,ikt->t", j, j)
-    chi, dchi = _chi(det, eps)
-    root = np.cbrt(chi)
-    shape = 1.0 / (root * root)  # χ^(-2/3)
-    volume = (det * det + 1.0) / chi
-    f = trace * shape + lam * volume
-    # ∂f/∂det = (-2/3 tr χ^(-2/3) χ' + λ (2 det - (det² + 1) χ' / χ)) / χ
-    coef = (-2.0 / 3.0 * trace * shape * dchi + lam * (2.0 * det - volume * dchi)) / chi
-    grad = j * (2.0 * shape * weight) + g * (coef * weight)
-    return float(weight @ f), grad
-
-
-def _jacobians(matrix: sp.csr_matrix, positions: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    """(3, 3, n): entry [i, k] of every element's J from ``matrix`` (3 n, m) and positions (m, 3)."""
-    n = offset.shape[2]
-    product: np.ndarray = np.ascontiguousarray((matrix @ positions).T).reshape(3, 3, n) + offset
+def _jacobians(corners: np.ndarray, inverse: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(n, 3, 3): every element's J from its points' positions ``points`` (rows that ``corners`` index)."""
+    product: np.ndarray = _edge_matrices(corners, points) @ inverse
     return product
 
 
 def _dets(elements: _Elements, vertices: np.ndarray) -> np.ndarray:
-    det, _ = _cofactors(_jacobians(elements.jacobian, vertices, np.zeros((3, 3, elements.size))))
-    return det
+    return _det(_jacobians(elements.corners, elements.inverse, elements.points @ vertices))
 
 
 class _Inside:
@@ -361,19 +362,19 @@ class _Problem:
         inside: _Inside | None = None,
         project_normals: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None]] | None = None,
     ) -> None:
-        n_t = elements.size
-        jac = elements.jacobian.tocsc()
+        import scipy.sparse as sp
+
         held = np.setdiff1d(np.arange(len(vertices)), moving)
-        part = jac[:, moving].tocsr()
-        touched = np.zeros(n_t, dtype=bool)
-        touched[np.flatnonzero(np.diff(part.indptr)) % n_t] = True
-        active = np.flatnonzero(touched)  # elements that move at all
-        rows = np.concatenate([active + k * n_t for k in range(3)])
-        self.part = (part[rows] * length).tocsr()
+        active = np.flatnonzero(elements.moved_by(moving))  # elements that move at all
+        used, corners = np.unique(elements.corners[active], return_inverse=True)
+        rows = sp.csc_matrix(elements.points[used])
+        self.corners = np.ascontiguousarray(corners.reshape(-1, 4), dtype=np.int64)
+        self.inverse = np.ascontiguousarray(elements.inverse[active])
+        # The points in mm from z (units of L): part @ z + offset (the held vertices' share).
+        self.part = (rows[:, moving] * length).tocsr()
         self.part_t = self.part.T.tocsr()
-        n = active.size
-        self.offset = np.ascontiguousarray((jac[:, held].tocsr()[rows] @ vertices[held]).T).reshape(3, 3, n)
-        self.weight = elements.weight[active]
+        self.offset = np.asarray(rows[:, held] @ vertices[held])
+        self.weight = np.ascontiguousarray(elements.weight[active])
         self.length, self.lam = length, lam
         self.sliding = np.flatnonzero(np.isin(moving, sliding))  # positions within ``moving``
         self.sliding_ids = moving[self.sliding]
@@ -496,17 +497,23 @@ class _Problem:
         self.rough = rough
         return x, dp
 
-    def jacobians(self, z: np.ndarray) -> np.ndarray:
-        return _jacobians(self.part, self._place(z, False)[0], self.offset)
+    def points(self, x: np.ndarray) -> np.ndarray:
+        """Positions (mm) of the elements' points with the moving vertices at ``x`` (units of L)."""
+        points: np.ndarray = self.part @ x + self.offset
+        return points
 
     def min_det(self, z: np.ndarray) -> float:
-        det, _ = _cofactors(self.jacobians(z))
+        det = _det(_jacobians(self.corners, self.inverse, self.points(self._place(z, False)[0])))
         return float(det.min(initial=np.inf))
 
     def __call__(self, z: np.ndarray) -> tuple[float, np.ndarray]:
+        from archcad.mapping.energy import energy_and_gradient
+
         x, dp = self._place(z, True)
-        total, grad = _energy(_jacobians(self.part, x, self.offset), self.eps, self.lam, self.weight)
-        gx = self.part_t @ grad.reshape(3, -1).T
+        total, g_points = energy_and_gradient(
+            self.corners, self.inverse, self.points(x), self.weight, self.eps, self.lam
+        )
+        gx = self.part_t @ g_points
         penalty, g_inside = self.inside_penalty(x)
         if g_inside is not None:
             total += penalty
@@ -776,13 +783,7 @@ def _partly_projected(
 
 def _held_bad(elements: _Elements, vertices: np.ndarray, free: np.ndarray) -> bool:
     """Whether an element that none of the ``free`` vertices moves is inverted or flat."""
-    fixed = np.ones(vertices.shape[0], dtype=bool)
-    fixed[free] = False
-    n_t = elements.size
-    jac = elements.jacobian.tocsc()
-    moves = np.zeros(n_t, dtype=bool)
-    part = jac[:, free].tocsr()
-    moves[np.flatnonzero(np.diff(part.indptr)) % n_t] = True
+    moves = elements.moved_by(free)
     return bool(np.any(_dets(elements, vertices)[~moves] <= DEGENERATE_CORNER))
 
 

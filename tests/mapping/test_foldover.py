@@ -93,6 +93,36 @@ def test_the_energy_gradient_matches_finite_differences():
         assert gradient @ direction == pytest.approx(numeric, rel=1e-6)
 
 
+def test_the_energy_is_the_papers_formula_also_for_inverted_elements():
+    # Independent of the kernel: J from the four points and R^-1, det by LAPACK, chi by its definition.
+    from archcad.mapping.energy import energy_and_gradient
+
+    rng = np.random.default_rng(7)
+    n = 50
+    points = rng.normal(size=(80, 3))
+    corners = np.stack([rng.choice(80, 4, replace=False) for _ in range(n)])
+    inverse = np.linalg.inv(rng.normal(size=(n, 3, 3)) + 3.0 * np.eye(3))
+    weight = rng.uniform(0.5, 1.5, n)
+    eps, lam = 0.2, 0.7
+    total, gradient = energy_and_gradient(corners, inverse, points, weight, eps, lam)
+    edges = (points[corners[:, 1:]] - points[corners[:, :1]]).transpose(0, 2, 1)
+    j = edges @ inverse
+    det = np.linalg.det(j)
+    assert (det < 0).any() and (det > 0).any()
+    chi = (det + np.sqrt(eps**2 + det**2)) / 2
+    f = np.einsum("tik,tik->t", j, j) / chi ** (2 / 3) + lam * (det**2 + 1) / chi
+    assert total == pytest.approx(float(weight @ f), rel=1e-12)
+    direction = rng.normal(size=points.shape)
+    h = 1e-6
+    numeric = (
+        energy_and_gradient(corners, inverse, points + h * direction, weight, eps, lam)[0]
+        - energy_and_gradient(corners, inverse, points - h * direction, weight, eps, lam)[0]
+    ) / (2 * h)
+    assert float(np.sum(gradient * direction)) == pytest.approx(numeric, rel=1e-6)
+    untouched = np.setdiff1d(np.arange(80), corners)
+    assert np.all(gradient[untouched] == 0)
+
+
 def test_bad_input_is_refused_with_the_argument_named():
     block = cube_block(2, 2, 2)
     surface = boundary_vertices(block)

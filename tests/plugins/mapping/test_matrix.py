@@ -50,10 +50,7 @@ ON_SADDLES = (
     "them in without folding a neighbour"
 )
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    **{
-        (mapping, "twisted prism", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="twisted sides"))
-        for mapping in ("ot", "harmonic")
-    },
+    ("harmonic", "twisted prism", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="twisted sides")),
     **{
         (mapping, "union", "#14 ball"): SHELL.format(
             why="on the box's flat faces a shell cell must straddle an edge; the placement moves vertices off a "
