@@ -46,17 +46,18 @@ that leaves cells inverted (an element made of held vertices only, such as a cub
 corner vertex and its three neighbours all projected onto the flat end of a cone,
 cannot be repaired by the others), the surface vertices of the inverted cells (then
 also of the cells one and two face-neighbours away, then all) *slide* along the
-surface: first with a soft penalty ``κ |y - P(y)|² / L²`` (κ = 100, 1000, then 10,000; ``P``
+surface: first with a soft penalty ``κ |y - P(y)|² / L²`` (κ = 100, then 1000; ``P``
 the closest-point projection, whose gradient is ``2 (y - P(y))``; ``L`` a cell's
 size), which lets a vertex leave a feature onto which the projection collapses
 several (an apex, an edge); then exactly on it: the vertex is at ``P(y)`` of a free
 ``y``, the gradient passes through ``P`` as ``I - n nᵀ`` with the target's normal n at
 ``P(y)`` (:meth:`~archcad.target.TargetShape.project_with_normals`; finite differences
 where it gives none: edges, rims, apexes) and ``|y - P(y)|² / L²``
-keeps ``y`` near the surface. The free vertices are then optimised once more with the
-surface held. Every surface vertex ends exactly where ``project`` puts it. A stage that
-a wider one follows gives up after ``PATIENCE`` updates of ε that leave an element
-not positive.
+keeps ``y`` near the surface. When that exact phase leaves an element not positive or a
+point outside, one more soft round (``CLOSER_PENALTY``) starts it again closer to the
+surface. The free vertices are then optimised once more with the surface held. Every
+surface vertex ends exactly where ``project`` puts it. A stage that a wider one follows
+gives up after ``PATIENCE`` updates of ε that leave an element not positive.
 
 scipy and numba (the energy kernel) are imported on use, so importing this module stays light.
 """
@@ -98,8 +99,12 @@ FD_STEP = 1e-7
 """Step of the finite differences of the projection, in units of a cell's size."""
 HOLD = 1.0
 """Weight of |y - P(y)|^2 / L^2 that keeps a sliding vertex's free variable y near the surface."""
-PENALTIES = (1e2, 1e3, 1e4)
+PENALTIES = (1e2, 1e3)
 """κ of the soft surface penalty that lets sliding vertices leave a collapsed feature first."""
+CLOSER_PENALTY = 1e4
+"""κ of one more soft round when the exact phase, started from the last soft place, leaves an element
+not positive or a point outside: it starts the exact phase again closer to the surface (the distance
+goes as 1/sqrt(κ))."""
 INSIDE_WEIGHTS = (1e2, 1e6)
 """κ of the penalty ``κ max(d + m, 0)^2 / L^2`` on free vertices and cell centres at signed distance d: the
 first, raised tenfold after every update of ε that leaves a point outside, up to the second."""
@@ -711,17 +716,20 @@ def _foldover_free(
             moving = np.union1d(free, slide)
             problem = _Problem(elements, x, moving, slide, project, length, volume_weight, inside, project_normals)
             problem.restrict(part_of_surface, part_projects)
-            z = x[moving].ravel() / length
-            problem.mode = "penalty"
+            z_soft = x[moving].ravel() / length
             for kappa in PENALTIES:
-                problem.kappa = kappa
-                z, used = _minimise(problem, z, PATIENCE)
+                z_soft, used = _soft_round(problem, z_soft, kappa)
                 iterations += used
-            soft = x.copy()
-            soft[moving] = z.reshape(-1, 3) * length  # near the surface
             problem.mode = "projected"
-            z, used = _minimise(problem, z, PATIENCE)
+            z, used = _minimise(problem, z_soft, PATIENCE)
             iterations += used
+            if problem.min_det(z) <= DEGENERATE_CORNER or problem.refresh_inside(z):  # again, closer to the surface
+                z_soft, used = _soft_round(problem, z_soft, CLOSER_PENALTY)
+                problem.mode = "projected"
+                z, used_exact = _minimise(problem, z_soft, PATIENCE)
+                iterations += used + used_exact
+            soft = x.copy()
+            soft[moving] = z_soft.reshape(-1, 3) * length  # near the surface
             x[moving] = z.reshape(-1, 3) * length
             x[slide] = project_ids(x[slide], slide)
             slid = max(slid, int(slide.size))
@@ -750,6 +758,12 @@ def _foldover_free(
         outside=int(outside_cells(x).size),
         outside_before=int(outside_before.size),
     )
+
+
+def _soft_round(problem: _Problem, z: np.ndarray, kappa: float) -> tuple[np.ndarray, int]:
+    """One minimisation with the sliding vertices held near the surface by ``kappa |y - P(y)|²``."""
+    problem.mode, problem.kappa = "penalty", kappa
+    return _minimise(problem, z, PATIENCE)
 
 
 def _partly_projected(

@@ -44,13 +44,7 @@ SHELL = (
     "the cells that stick out at its equator); {why}; the same ball without them (shell_cells: drop) meets every "
     "assertion"
 )
-ON_SADDLES = (
-    "its four equatorial prisms land with all six vertices on the {where} (saddle-shaped): 0 inverted and the "
-    "boundary on the surface, but their centres (vertex means) lie 0.28 mm outside, and no sliding brings "
-    "them in without folding a neighbour"
-)
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    ("harmonic", "twisted prism", "#14 ball"): SHELL.format(why=ON_SADDLES.format(where="twisted sides")),
     **{
         (mapping, "union", "#14 ball"): SHELL.format(
             why="on the box's flat faces a shell cell must straddle an edge; the placement moves vertices off a "
