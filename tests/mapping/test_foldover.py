@@ -45,6 +45,27 @@ def test_a_corner_flattened_by_the_surface_slides_back_onto_the_surface():
     np.testing.assert_allclose(result.vertices[surface], project(result.vertices[surface]), atol=1e-12)
 
 
+def test_the_exact_phase_starts_again_closer_to_the_surface_only_when_it_failed(monkeypatch):
+    from archcad.mapping import foldover
+
+    block = cube_block(3, 3, 3)
+    surface = boundary_vertices(block)
+    project = onto_the_box(3.0)
+    vertices = block.vertices.copy()
+    vertices[_vertex(block, [0, 0, 1])] = [0.3, 0.2, 0.0]
+    rounds = []
+    soft_round = foldover._soft_round
+    monkeypatch.setattr(foldover, "_soft_round", lambda p, z, k: (rounds.append(k), soft_round(p, z, k))[1])
+    assert foldover_free(block, vertices, surface, project).inverted == 0
+    assert rounds and foldover.CLOSER_PENALTY not in rounds  # the first exact phase succeeded
+    rounds.clear()
+    # Count every element as failed: each exact phase is retried once, from the stiffer soft round.
+    monkeypatch.setattr(foldover, "DEGENERATE_CORNER", 1e9)
+    foldover_free(block, vertices, surface, project)
+    stage = (*foldover.PENALTIES, foldover.CLOSER_PENALTY)
+    assert rounds and tuple(rounds) == stage * (len(rounds) // len(stage))
+
+
 def test_a_repair_around_inverted_cells_leaves_the_rest_of_the_map_alone():
     block = cube_block(4, 4, 4)
     surface = boundary_vertices(block)
