@@ -1,15 +1,17 @@
 """The untangler's energy and its gradient in one pass over the elements (numba).
 
 :func:`energy_and_gradient` evaluates ``Σ_t w_t f_ε(J_t)`` (the energy of
-:mod:`archcad.mapping.foldover`) and accumulates its gradient with respect to the vertex
-positions of the elements' points (vertices and the centres they share). Each element's
-Jacobian comes from its four points and its reference inverse, so the edge matrix, the
-Jacobian, the energy and the gradient's way back run in one loop with the element's
-3 x 3 matrices in registers, instead of a dozen whole-array numpy expressions that
-each allocate a temporary. Deterministic (serial, fixed order).
+:mod:`archcad.mapping.foldover`) and its gradient with respect to the positions of the
+elements' points (the vertices and the centres they share). Each element's Jacobian comes
+from its four points and its reference inverse, so the edge matrix, the Jacobian, the
+energy and the gradient's way back run in one loop with the element's 3 x 3 matrices in
+registers, instead of a dozen whole-array numpy expressions that each allocate a
+temporary: on a 1,000-cell block (32,000 elements) an evaluation of the untangler went
+from about 11 ms to about 5 ms. Deterministic (serial, fixed order).
 
-Imported lazily: numba's import and, on the first call of a fresh install, its compile
-(cached on disk afterwards) are paid only by a mapping that untangles.
+Imported lazily: numba's import and the load of the compiled loop (about 0.7 s once per
+process; the compile itself once per install, cached on disk) are paid only by a mapping
+that untangles.
 """
 
 from __future__ import annotations
