@@ -55,7 +55,12 @@ def test_the_exact_phase_starts_again_closer_to_the_surface_only_when_it_failed(
     vertices[_vertex(block, [0, 0, 1])] = [0.3, 0.2, 0.0]
     rounds = []
     soft_round = foldover._soft_round
-    monkeypatch.setattr(foldover, "_soft_round", lambda p, z, k: (rounds.append(k), soft_round(p, z, k))[1])
+
+    def recorded(problem, z, kappa):
+        rounds.append(kappa)
+        return soft_round(problem, z, kappa)
+
+    monkeypatch.setattr(foldover, "_soft_round", recorded)
     assert foldover_free(block, vertices, surface, project).inverted == 0
     assert rounds and foldover.CLOSER_PENALTY not in rounds  # the first exact phase succeeded
     rounds.clear()
