@@ -369,6 +369,9 @@ class _Problem:
     ) -> None:
         import scipy.sparse as sp
 
+        from archcad.mapping.energy import energy_and_gradient
+
+        self.energy_and_gradient = energy_and_gradient  # imported once per problem, not per evaluation
         held = np.setdiff1d(np.arange(len(vertices)), moving)
         active = np.flatnonzero(elements.moved_by(moving))  # elements that move at all
         used, corners = np.unique(elements.corners[active], return_inverse=True)
@@ -512,10 +515,8 @@ class _Problem:
         return float(det.min(initial=np.inf))
 
     def __call__(self, z: np.ndarray) -> tuple[float, np.ndarray]:
-        from archcad.mapping.energy import energy_and_gradient
-
         x, dp = self._place(z, True)
-        total, g_points = energy_and_gradient(
+        total, g_points = self.energy_and_gradient(
             self.corners, self.inverse, self.points(x), self.weight, self.eps, self.lam
         )
         gx = self.part_t @ g_points
