@@ -6,7 +6,8 @@ plugins are made of these pieces, and a new mapping can be too:
 
 - :mod:`~archcad.mapping.alignment`: the source region (exact volume and centroid)
   and its alignment to the target (same centroid, same volume): :func:`align`,
-  :class:`Region`, :class:`Alignment`, :func:`target_centroid`, :func:`tetrahedra`;
+  :class:`Region`, :class:`Alignment`, :func:`target_centroid`, :func:`tetrahedra`, and the
+  template stretched onto the target's bounding box: :func:`box_fit`;
 - :mod:`~archcad.mapping.boundary`: the template's boundary vertices and surface
   triangles: :func:`boundary_vertices`, :func:`boundary_triangles`;
 - :mod:`~archcad.mapping.laplace`: the sparse harmonic (Laplace) solve for interior
@@ -35,7 +36,7 @@ change without notice.
 
 from __future__ import annotations
 
-from archcad.mapping.alignment import Alignment, Region, align, target_centroid, tetrahedra
+from archcad.mapping.alignment import Alignment, Region, align, box_fit, target_centroid, tetrahedra
 from archcad.mapping.boundary import boundary_triangles, boundary_vertices
 from archcad.mapping.cache import CODE_VERSION, cache_key, cached, load_cached, store_cached
 from archcad.mapping.foldover import Untangled, foldover_free
@@ -57,6 +58,7 @@ __all__ = [
     "align",
     "boundary_triangles",
     "boundary_vertices",
+    "box_fit",
     "cache_key",
     "cached",
     "check_topology",

@@ -2,6 +2,9 @@
 
 Every mapping starts from the same placement: the source region is translated and
 scaled uniformly so that its centroid and volume equal the target's (no rotation).
+:func:`box_fit` is the other start a boundary can take: the template stretched axis by
+axis onto the target's bounding box, so that its extreme faces reach the target's
+extreme parts.
 For the quadratic transport cost this does not change the optimal map (it is
 invariant under translating and scaling one side); it puts the template where the
 target is, so that closest points, grids and maps are looked up in the right place.
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +25,7 @@ from archcad.errors import GeometryError, MappingError
 from archcad.structure.template import Template
 from archcad.target import TargetShape
 
-__all__ = ["Alignment", "Region", "align", "target_centroid", "tetrahedra"]
+__all__ = ["Alignment", "Region", "align", "box_fit", "target_centroid", "tetrahedra"]
 
 
 def tetrahedra(template: Template) -> tuple[np.ndarray, np.ndarray]:
@@ -153,3 +157,18 @@ class Region:
 def align(template: Template, target: TargetShape) -> Alignment:
     """The alignment every mapping starts from: ``template``'s cells centred on ``target``, equal volume."""
     return Region(template).align(target)
+
+
+def box_fit(template: Template, target: TargetShape) -> tuple[np.ndarray, dict[str, Any]]:
+    """(n_v, 3) float, mm: the vertices stretched axis by axis onto ``target``'s bounding box, and a report."""
+    lo, hi = np.asarray(target.bounds, dtype=float)
+    v = template.vertices
+    v_lo, v_hi = v.min(axis=0), v.max(axis=0)
+    if not np.all(v_hi > v_lo) or not np.all(hi > lo):
+        raise MappingError(
+            "stretching the template onto the target's bounding box needs a template and a target with extent "
+            "along x, y and z"
+        )
+    scale = (hi - lo) / (v_hi - v_lo)
+    fitted = lo + (v - v_lo) * scale
+    return fitted, {"fit": "bounding box", "scale": [float(s) for s in scale], "target_box": [lo.tolist(), hi.tolist()]}

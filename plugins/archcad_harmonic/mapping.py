@@ -27,6 +27,7 @@ from archcad.kinds import Mapping, MappingResult, PluginParams
 from archcad.mapping import (
     align,
     boundary_vertices,
+    box_fit,
     cached,
     check_topology,
     foldover_free,
@@ -36,7 +37,7 @@ from archcad.mapping import (
 from archcad.structure.template import Template
 from archcad.target import TargetShape
 
-__all__ = ["Harmonic", "HarmonicParams", "box_fit"]
+__all__ = ["Harmonic", "HarmonicParams"]
 
 
 class HarmonicParams(PluginParams):
@@ -57,18 +58,6 @@ class HarmonicParams(PluginParams):
     repair_iterations: int = Field(
         10, ge=0, le=100, description="Reweighting rounds against inverted cells (untangle: false only)."
     )
-
-
-def box_fit(template: Template, target: TargetShape) -> tuple[np.ndarray, dict[str, Any]]:
-    """(n_v, 3) float, mm: the vertices stretched axis by axis onto ``target``'s bounding box, and a report."""
-    lo, hi = np.asarray(target.bounds, dtype=float)
-    v = template.vertices
-    v_lo, v_hi = v.min(axis=0), v.max(axis=0)
-    if not np.all(v_hi > v_lo) or not np.all(hi > lo):
-        raise MappingError("mapping.params.boundary: 'box' needs a template and a target with extent along x, y and z")
-    scale = (hi - lo) / (v_hi - v_lo)
-    fitted = lo + (v - v_lo) * scale
-    return fitted, {"fit": "bounding box", "scale": [float(s) for s in scale], "target_box": [lo.tolist(), hi.tolist()]}
 
 
 class Harmonic(Mapping):
@@ -98,7 +87,10 @@ class Harmonic(Mapping):
             placed, restricted = mapped[boundary], None
         else:
             if params.boundary == "box":
-                fitted, report["box"] = box_fit(template, target)
+                try:
+                    fitted, report["box"] = box_fit(template, target)
+                except MappingError as exc:
+                    raise MappingError(f"mapping.params.boundary: 'box': {exc}") from None
                 start = fitted[boundary]
             else:
                 alignment = align(template, target)

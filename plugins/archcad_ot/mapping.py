@@ -5,7 +5,14 @@ regular grid over both whose cells inside the source number ``samples``; measure
 both regions on it (:mod:`archcad_ot.grid`); solve the transport by the
 back-and-forth method (:mod:`archcad_ot.bfm`); give each template vertex the image
 of the map there; optionally snap the boundary vertices onto the target surface and
-repair the cells that snapping inverted (:func:`archcad.mapping.foldover_free`).
+repair the cells that snapping inverted (:func:`archcad.mapping.foldover_free`). Where
+that repair cannot keep every cell valid with every boundary vertex on the surface (the
+transport can stretch a cell whose every vertex is on the boundary along a curved side
+until it is only a sliver on it), the boundary is placed a second time from the template
+stretched onto the target's bounding box (:func:`archcad.mapping.box_fit`, as the
+``harmonic`` mapping does), the interior kept from the transport, and repaired again;
+the second start is kept only if it leaves nothing invalid, off the surface or outside
+(the details' ``snap_repair.second_start``).
 ``planar: true`` does the same in the xy plane onto a
 :class:`~archcad.target.PlanarShape` (an extruded outline) and maps z affinely onto
 the extrusion's thickness.
@@ -28,6 +35,7 @@ from archcad.mapping import (
     Region,
     boundary_triangles,
     boundary_vertices,
+    box_fit,
     cached,
     check_topology,
     foldover_free,
@@ -180,12 +188,35 @@ def transport_vertices(
     report = _report(result, lattice, mu, align, params)
     if params.snap_boundary:
         b = boundary_vertices(template)
-        placement = place_boundary(template, b, images[b], target)  # closest points, unless a cap would flatten a cell
-        images[b] = placement.points
-        images, report["snap_repair"] = _repair(template, images, b, target, placement.restriction())
-        if placement.applied:
-            report["snap_repair"]["placement"] = placement.report()
+        snapped, report["snap_repair"] = _snap(template, images, b, images[b], target)
+        if not _clean(report["snap_repair"]):
+            # a second start: the boundary from the template stretched onto the target's box
+            fitted, _ = box_fit(template, target)
+            second, details = _snap(template, images, b, fitted[b], target)
+            kept = _clean(details)
+            report["snap_repair"]["second_start"] = {"boundary": "bounding box", "kept": kept, **details}
+            if kept:
+                snapped = second
+        images = snapped
     return images, report
+
+
+def _snap(
+    template: Template, images: np.ndarray, boundary: np.ndarray, start: np.ndarray, target: TargetShape
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """The boundary vertices placed on the surface from ``start`` (n_b, 3), the rest from ``images``, repaired."""
+    placement = place_boundary(template, boundary, start, target)  # closest points, unless a cap would flatten a cell
+    snapped = images.copy()
+    snapped[boundary] = placement.points
+    snapped, details = _repair(template, snapped, boundary, target, placement.restriction())
+    if placement.applied:
+        details["placement"] = placement.report()
+    return snapped, details
+
+
+def _clean(details: dict[str, Any]) -> bool:
+    """Whether a repair after snapping left every cell valid, every vertex on the surface and nothing outside."""
+    return not (details["inverted_after_repair"] or details["off_surface"] or details["outside_after_repair"])
 
 
 def _repair(

@@ -7,7 +7,7 @@ import pytest
 from cells import cube_block
 
 from archcad.errors import GeometryError, MappingError
-from archcad.mapping import Alignment, Region, align, target_centroid, tetrahedra
+from archcad.mapping import Alignment, Region, align, box_fit, target_centroid, tetrahedra
 from archcad.structure import Template
 from archcad.target import TargetShape
 
@@ -98,3 +98,14 @@ def test_what_cannot_be_aligned_names_the_section_at_fault():
     mirrored = block.with_vertices(block.vertices * [-1.0, 1.0, 1.0])
     with pytest.raises(MappingError, match="inverted or degenerate"):
         align(mirrored, Ball(1.0))
+
+
+def test_the_box_fit_stretches_the_template_onto_the_targets_bounding_box_axis_by_axis():
+    block = cube_block(2, 1, 1)  # 2 x 1 x 1
+    fitted, report = box_fit(block, Ball(3.0, centre=(1.0, 0.0, 0.0)))
+    np.testing.assert_allclose(fitted.min(axis=0), [-2.0, -3.0, -3.0])
+    np.testing.assert_allclose(fitted.max(axis=0), [4.0, 3.0, 3.0])
+    np.testing.assert_allclose(report["scale"], np.array([6.0, 6.0, 6.0]) / np.ptp(block.vertices, axis=0))
+    flat = block.with_vertices(block.vertices * [1.0, 1.0, 0.0])
+    with pytest.raises(MappingError, match="extent along x, y and z"):
+        box_fit(flat, Ball(1.0))

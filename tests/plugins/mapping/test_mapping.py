@@ -215,6 +215,41 @@ def test_cells_inverted_by_snapping_are_repaired():
     assert q.boundary_distance_max < 1e-6
 
 
+@pytest.mark.parametrize("second_is_clean", [True, False])
+def test_a_failed_repair_after_snapping_starts_again_from_the_bounding_box(block, monkeypatch, second_is_clean):
+    # The first repair is made to report a vertex left off the surface: the boundary is placed
+    # again from the box fit and that result kept only when it is clean.
+    import archcad_ot.mapping as ot
+
+    sphere = A.Sphere(12.0)
+    calls = []
+    real_repair = ot._repair
+
+    def repair(template, vertices, surface, target, restricted=None):
+        out, details = real_repair(template, vertices, surface, target, restricted)
+        calls.append((vertices[surface].copy(), out))
+        if len(calls) == 1 or not second_is_clean:
+            details = {**details, "off_surface": 1}
+        return out, details
+
+    monkeypatch.setattr(ot, "_repair", repair)
+    images, report = ot.transport_vertices(block, sphere, FAST, Context())
+    second = report["snap_repair"]["second_start"]
+    assert len(calls) == 2 and second["boundary"] == "bounding box" and second["kept"] is second_is_clean
+    fitted, _ = ot.box_fit(block, sphere)
+    boundary = ot.boundary_vertices(block)
+    assert np.allclose(calls[1][0], sphere.project(fitted[boundary]))  # the second start's placed boundary
+    assert not np.allclose(calls[0][0], calls[1][0])
+    assert np.array_equal(images, calls[1][1] if second_is_clean else calls[0][1])
+
+
+def test_a_clean_repair_after_snapping_needs_no_second_start(block):
+    import archcad_ot.mapping as ot
+
+    _, report = ot.transport_vertices(block, A.Sphere(12.0), FAST, Context())
+    assert "second_start" not in report["snap_repair"]
+
+
 def test_a_cell_folded_over_a_sharp_edge_is_repaired_on_the_surface():
     # A cube's corner snapped onto a face of the prism instead of its edge: the repair
     # slides the surface vertices of the folded cells along the surface.

@@ -53,12 +53,6 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
         )
         for mapping in ("ot", "harmonic")
     },
-    ("ot", "mesh", "#14 ball"): SHELL.format(
-        why="the transport map stretches the eight shell cells at the ball's equator along the capsule's axis, "
-        "over its whole cylinder and onto both caps, each across about 40 degrees of arc: with every vertex on "
-        "the surface a cell is only the arc's sagitta thick (about 0.5 mm) and 8 are inverted or flat after "
-        "the snap; the untangler finds no place on the surface for them and leaves vertices near, not on, it"
-    ),
 }
 """(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
 

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from archcad_harmonic.mapping import box_fit
 from archcad_honeycombs import Honeycomb, HoneycombParams
 from archcad_shapes import analytic as A  # noqa: N812 - short alias for the shapes
 from hypothesis import given, settings
@@ -11,7 +10,7 @@ from targets import NAMED_TARGETS
 
 from archcad.context import Context
 from archcad.errors import MappingError
-from archcad.mapping import boundary_vertices, foldover_free, harmonic_interior, place_boundary
+from archcad.mapping import boundary_vertices, box_fit, foldover_free, harmonic_interior, place_boundary
 from archcad.target import Transformed, rotation_matrix
 
 CONE = A.Revolution([-15, 15], [15, 0], "cone")
