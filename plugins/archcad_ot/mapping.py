@@ -188,11 +188,19 @@ def transport_vertices(
     report = _report(result, lattice, mu, align, params)
     if params.snap_boundary:
         b = boundary_vertices(template)
-        snapped, report["snap_repair"] = _snap(template, images, b, images[b], target)
-        if not _clean(report["snap_repair"]):
+        with context.progress.task("boundary onto the surface, repair", total=None):
+            snapped, report["snap_repair"] = _snap(template, images, b, images[b], target)
+        first = report["snap_repair"]
+        if not _clean(first):
             # a second start: the boundary from the template stretched onto the target's box
+            context.progress.log(
+                f"ot: the repair after snapping left inverted cells: {first['inverted_after_repair']}, "
+                f"vertices off the surface: {first['off_surface']}, cells outside: {first['outside_after_repair']}; "
+                "starting again with the boundary from the target's bounding box"
+            )
             fitted, _ = box_fit(template, target)
-            second, details = _snap(template, images, b, fitted[b], target)
+            with context.progress.task("boundary from the bounding box, repair", total=None):
+                second, details = _snap(template, images, b, fitted[b], target)
             kept = _clean(details)
             report["snap_repair"]["second_start"] = {"boundary": "bounding box", "kept": kept, **details}
             if kept:

@@ -233,7 +233,9 @@ def test_a_failed_repair_after_snapping_starts_again_from_the_bounding_box(block
         return out, details
 
     monkeypatch.setattr(ot, "_repair", repair)
-    images, report = ot.transport_vertices(block, sphere, FAST, Context())
+    progress = _Recorder()
+    images, report = ot.transport_vertices(block, sphere, FAST, Context(progress=progress))
+    assert any("vertices off the surface: 1" in m and "bounding box" in m for m in progress.messages)
     second = report["snap_repair"]["second_start"]
     assert len(calls) == 2 and second["boundary"] == "bounding box" and second["kept"] is second_is_clean
     fitted, _ = ot.box_fit(block, sphere)
