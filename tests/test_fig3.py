@@ -33,9 +33,11 @@ def test_template_is_tetrahedral_octahedral_with_at_most_40_cells(designs):
     assert set(template.cell_kinds) == {"tetrahedron", "octahedron"}
 
 
-def test_no_cell_is_inverted_on_any_shape(designs):
+def test_no_cell_is_inverted_and_the_boundary_is_on_every_shape(designs):
     for design in designs.values():
-        assert design.mapping.quality.inverted_cells == 0
+        quality = design.mapping.quality
+        assert quality.inverted_cells == 0
+        assert quality.boundary_off_surface == 0 and quality.cell_centres_outside == quality.vertices_outside == 0
 
 
 def test_fully_connected_sphere_has_the_papers_cycles_and_is_rigid(designs):
