@@ -88,6 +88,13 @@ class OTParams(PluginParams):
         "linear", description="Vertex images: the map interpolated at the vertex, or at the nearest sample (paper)."
     )
     snap_boundary: bool = Field(True, description="Place boundary vertices exactly on the target surface.")
+    second_start: bool = Field(
+        True,
+        description=(
+            "Where the repair after snapping leaves a cell invalid or a vertex off the surface, place the "
+            "boundary again from the target's bounding box and keep that if it is clean."
+        ),
+    )
     planar: bool = Field(False, description="Map in the xy plane onto an extruded outline (Fig. 1g).")
 
 
@@ -191,7 +198,7 @@ def transport_vertices(
         with context.progress.task("boundary onto the surface, repair", total=None):
             snapped, report["snap_repair"] = _snap(template, images, b, images[b], target)
         first = report["snap_repair"]
-        if not _clean(first):
+        if params.second_start and not _clean(first):
             # a second start: the boundary from the template stretched onto the target's box
             context.progress.log(
                 f"ot: the repair after snapping left inverted cells: {first['inverted_after_repair']}, "

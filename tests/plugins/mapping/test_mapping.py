@@ -245,11 +245,21 @@ def test_a_failed_repair_after_snapping_starts_again_from_the_bounding_box(block
     assert np.array_equal(images, calls[1][1] if second_is_clean else calls[0][1])
 
 
-def test_a_clean_repair_after_snapping_needs_no_second_start(block):
+def test_a_clean_repair_after_snapping_needs_no_second_start(block, monkeypatch):
     import archcad_ot.mapping as ot
 
     _, report = ot.transport_vertices(block, A.Sphere(12.0), FAST, Context())
     assert "second_start" not in report["snap_repair"]
+    # and the designer can turn it off: a failed repair is then kept as it is
+    real_repair = ot._repair
+
+    def failing_repair(*args):
+        out, details = real_repair(*args)
+        return out, {**details, "off_surface": 1}
+
+    monkeypatch.setattr(ot, "_repair", failing_repair)
+    _, report = ot.transport_vertices(block, A.Sphere(12.0), FAST.model_copy(update={"second_start": False}), Context())
+    assert report["snap_repair"]["off_surface"] == 1 and "second_start" not in report["snap_repair"]
 
 
 def test_a_cell_folded_over_a_sharp_edge_is_repaired_on_the_surface():
