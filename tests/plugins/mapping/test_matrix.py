@@ -47,9 +47,11 @@ SHELL = (
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     **{
         (mapping, "union", "#14 ball"): SHELL.format(
-            why="on the box's flat faces a shell cell must straddle an edge; the placement moves vertices off a "
-            "face onto the next, but with a cube facing each face every face gives its ring away and the "
-            "untangler keeps the cells valid only by leaving vertices near, not on, the surface"
+            why="every boundary vertex of this ball is the apex of a corner whose four points are all on the "
+            "boundary, and no such corner may lie on one of the box's flat faces; the placement moves vertices off "
+            "a face onto the next, but with a cube facing each face every face gives its ring away and the "
+            "untangler keeps the cells valid only by leaving vertices near, not on, the surface: it needs a "
+            "global placement (a labelling of the boundary by the faces)"
         )
         for mapping in ("ot", "harmonic")
     },
