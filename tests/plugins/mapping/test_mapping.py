@@ -165,6 +165,12 @@ def test_bad_input_names_the_spec_key(block):
         OptimalTransport().map(empty, A.Sphere(1), FAST, Context())
 
 
+def test_harmonic_box_start_of_a_flat_template_names_the_spec_key(block):
+    flat = block.with_vertices(block.vertices * [1.0, 1.0, 0.0])
+    with pytest.raises(MappingError, match=r"^mapping\.params\.boundary: 'box': .*extent along x, y and z"):
+        Harmonic().map(flat, A.Sphere(10.0), HarmonicParams(), Context())
+
+
 def test_planar_mapping_onto_a_convex_outline():
     layer = Honeycomb().build(HoneycombParams(number=22, repeat=(3, 3, 1), edge=10), Context())
     hexagon = [[20 * np.cos(a), 20 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
