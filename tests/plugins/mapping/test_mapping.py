@@ -13,7 +13,7 @@ import archcad
 from archcad.context import Context, Progress, ProgressTask
 from archcad.errors import ConvergenceError, MappingError
 from archcad.kinds import Mapping, MappingResult, PluginParams
-from archcad.mapping import align
+from archcad.mapping import align, boundary_vertices, box_fit
 from archcad.plugins import Registry
 from archcad.structure.geometry import cell_volumes
 from archcad.structure.quality import mapping_quality
@@ -244,8 +244,8 @@ def test_a_failed_repair_after_snapping_starts_again_from_the_bounding_box(block
     assert any("vertices off the surface: 1" in m and "bounding box" in m for m in progress.messages)
     second = report["snap_repair"]["second_start"]
     assert len(calls) == 2 and second["boundary"] == "bounding box" and second["kept"] is second_is_clean
-    fitted, _ = ot.box_fit(block, sphere)
-    boundary = ot.boundary_vertices(block)
+    fitted, _ = box_fit(block, sphere)
+    boundary = boundary_vertices(block)
     assert np.allclose(calls[1][0], sphere.project(fitted[boundary]))  # the second start's placed boundary
     assert not np.allclose(calls[0][0], calls[1][0])
     assert np.array_equal(images, calls[1][1] if second_is_clean else calls[0][1])
