@@ -721,13 +721,11 @@ def _foldover_free(
             for kappa in PENALTIES:
                 z_soft, used = _soft_round(problem, z_soft, kappa)
                 iterations += used
-            problem.mode = "projected"
-            z, used = _minimise(problem, z_soft, PATIENCE)
+            z, used = _exact_round(problem, z_soft)
             iterations += used
             if problem.min_det(z) <= DEGENERATE_CORNER or problem.refresh_inside(z):  # again, closer to the surface
                 z_soft, used = _soft_round(problem, z_soft, CLOSER_PENALTY)
-                problem.mode = "projected"
-                z, used_exact = _minimise(problem, z_soft, PATIENCE)
+                z, used_exact = _exact_round(problem, z_soft)
                 iterations += used + used_exact
             soft = x.copy()
             soft[moving] = z_soft.reshape(-1, 3) * length  # near the surface
@@ -764,6 +762,12 @@ def _foldover_free(
 def _soft_round(problem: _Problem, z: np.ndarray, kappa: float) -> tuple[np.ndarray, int]:
     """One minimisation with the sliding vertices held near the surface by ``kappa |y - P(y)|²``."""
     problem.mode, problem.kappa = "penalty", kappa
+    return _minimise(problem, z, PATIENCE)
+
+
+def _exact_round(problem: _Problem, z: np.ndarray) -> tuple[np.ndarray, int]:
+    """One minimisation with the sliding vertices exactly on the surface (at ``P(y)``)."""
+    problem.mode = "projected"
     return _minimise(problem, z, PATIENCE)
 
 
