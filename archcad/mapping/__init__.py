@@ -20,6 +20,10 @@ plugins are made of these pieces, and a new mapping can be too:
 - :mod:`~archcad.mapping.placement`: the feature-aware placement of the boundary on a
   target with flat caps and sharp rims (no cell left flat on a cap):
   :func:`place_boundary`, :class:`BoundaryPlacement`;
+- :mod:`~archcad.mapping.star`: the template mapped with its boundary along rays from the
+  centre of a star-shaped target (every boundary vertex on the surface, passing over the
+  target's edges), the start both built-in mappings take where their own leaves a cell
+  invalid: :func:`star_chart`, :func:`star_start`, :func:`star_centre`, :class:`StarChart`;
 - :mod:`~archcad.mapping.topology`: the template's topology against the target's
   (Euler characteristic of the boundary surfaces): :func:`check_topology`,
   :func:`solid_euler_characteristic`, :func:`surface_euler_characteristic`, :func:`describe_topology`;
@@ -42,6 +46,7 @@ from archcad.mapping.cache import CODE_VERSION, cache_key, cached, load_cached, 
 from archcad.mapping.foldover import Untangled, foldover_free
 from archcad.mapping.laplace import harmonic_interior, inverted_cells, tet_mesh, untangle
 from archcad.mapping.placement import BoundaryPlacement, place_boundary
+from archcad.mapping.star import StarChart, star_centre, star_chart, star_start
 from archcad.mapping.topology import (
     check_topology,
     describe_topology,
@@ -54,6 +59,7 @@ __all__ = [
     "Alignment",
     "BoundaryPlacement",
     "Region",
+    "StarChart",
     "Untangled",
     "align",
     "boundary_triangles",
@@ -69,6 +75,9 @@ __all__ = [
     "load_cached",
     "place_boundary",
     "solid_euler_characteristic",
+    "star_centre",
+    "star_chart",
+    "star_start",
     "store_cached",
     "surface_euler_characteristic",
     "target_centroid",

@@ -26,7 +26,7 @@ from archcad.structure.template import Template
 
 __all__ = ["CODE_VERSION", "cache_key", "cached", "load_cached", "store_cached"]
 
-CODE_VERSION = "12"
+CODE_VERSION = "13"
 """Part of every key; raised when a built-in mapping's results change."""
 
 FOLDER = "mapping"

@@ -64,9 +64,10 @@ scipy and numba (the energy kernel) are imported on use, so importing this modul
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -550,7 +551,20 @@ def _project_parts(
     return out
 
 
-def _minimise(problem: _Problem, z: np.ndarray, patience: int | None) -> tuple[np.ndarray, int]:
+class _Minimised(Protocol):
+    """What :func:`_minimise` drives: E_ε and its gradient at z, the smallest det J, the inside's penalty."""
+
+    eps: float
+    inside_weight: float
+
+    def __call__(self, z: np.ndarray) -> tuple[float, np.ndarray]: ...
+
+    def min_det(self, z: np.ndarray) -> float: ...
+
+    def refresh_inside(self, z: np.ndarray) -> int: ...
+
+
+def _minimise(problem: _Minimised, z: np.ndarray, patience: int | None) -> tuple[np.ndarray, int]:
     """The paper's loop: L-BFGS on E_ε, then ε from the smallest determinant. Returns z and the L-BFGS iterations.
 
     Stops when every element is positive and the energy settled, after OUTER_ITERATIONS
@@ -603,6 +617,22 @@ def _boundary_volume(template: Template, vertices: np.ndarray) -> float:
     return float(np.einsum("ij,ij->i", c, np.cross(a, b)).sum() / 6.0)
 
 
+@contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """BLAS on one thread inside: L-BFGS makes many tiny BLAS calls, which threads make many times slower
+    on busy cores, and a thread count that depends on the machine would change the result's last bits.
+
+    scipy's optimiser and sparse solvers are imported first: a BLAS library loaded only after the limit
+    was set would keep its threads (and the first untangling in a process would differ from the next).
+    """
+    import scipy.optimize  # loads the BLAS library that the limit must reach
+    import scipy.sparse.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
 def foldover_free(
     reference: Template,
     vertices: np.ndarray,
@@ -638,10 +668,7 @@ def foldover_free(
     The energy, the ε schedule and the sliding of surface vertices are described in
     the module docstring. Deterministic (no random numbers).
     """
-    from threadpoolctl import threadpool_limits
-
-    # L-BFGS makes many tiny BLAS calls, which threaded BLAS makes many times slower on busy cores.
-    with threadpool_limits(limits=1, user_api="blas"):
+    with single_threaded_blas():
         return _foldover_free(reference, vertices, surface, project, around, volume_weight, inside, restricted)
 
 

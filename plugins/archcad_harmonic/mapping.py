@@ -10,7 +10,11 @@ harmonic map (:func:`archcad.mapping.harmonic_interior`), which is then untangle
 and optimised by :func:`archcad.mapping.foldover_free` (``untangle: true``, the
 default): every fan and corner tetrahedron of every cell positive, boundary vertices
 on the surface (sliding along it only where the placed boundary leaves no valid
-interior). ``untangle: false`` keeps the linear solve with its reweighting repair.
+interior). Where that still leaves a cell invalid, a vertex off the surface or a cell
+outside (shell cells facing a flat face of the target), the template is mapped again
+with its boundary along rays from the target's centre (:func:`archcad.mapping.star_start`,
+``star_start: true``, the default), kept if clean (the details' ``star_start``).
+``untangle: false`` keeps the linear solve with its reweighting repair.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from archcad.mapping import (
     foldover_free,
     harmonic_interior,
     place_boundary,
+    star_start,
 )
 from archcad.structure.template import Template
 from archcad.target import TargetShape
@@ -57,6 +62,14 @@ class HarmonicParams(PluginParams):
     )
     repair_iterations: int = Field(
         10, ge=0, le=100, description="Reweighting rounds against inverted cells (untangle: false only)."
+    )
+    star_start: bool = Field(
+        True,
+        description=(
+            "Where the untangled map leaves a cell invalid, a vertex off the surface or a cell outside, map "
+            "again with the boundary along rays from the target's centre (a star-shaped target) and keep "
+            "that if it is clean."
+        ),
     )
 
 
@@ -116,6 +129,16 @@ class Harmonic(Mapping):
                     restricted=restricted,
                 )
                 vertices, report["untangle"] = result.vertices, result.report()
+        if params.untangle and params.star_start and (result.inverted or result.off_surface or result.outside):
+            context.progress.log(
+                f"harmonic: the untangled map left inverted cells: {result.inverted}, vertices off the surface: "
+                f"{result.off_surface}, cells outside: {result.outside}; starting again with the boundary along "
+                "rays from the target's centre"
+            )
+            star = star_start(template, target, boundary, params.volume_weight, context)
+            report["star_start"] = star.report()
+            if star.vertices is not None:
+                vertices = star.vertices
         return vertices, report
 
 

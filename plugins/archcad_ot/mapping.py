@@ -12,7 +12,10 @@ until it is only a sliver on it), the boundary is placed a second time from the 
 stretched onto the target's bounding box (:func:`archcad.mapping.box_fit`, as the
 ``harmonic`` mapping does), the interior kept from the transport, and repaired again;
 the second start is kept only if it leaves nothing invalid, off the surface or outside
-(the details' ``snap_repair.second_start``).
+(the details' ``snap_repair.second_start``). Where neither is clean (shell cells facing a
+flat face of the target), the template is mapped a third time with its boundary along rays
+from the target's centre (:func:`archcad.mapping.star_start`; the transport is then not
+used), kept if clean (``snap_repair.star_start``).
 ``planar: true`` does the same in the xy plane onto a
 :class:`~archcad.target.PlanarShape` (an extruded outline) and maps z affinely onto
 the extrusion's thickness.
@@ -40,6 +43,7 @@ from archcad.mapping import (
     check_topology,
     foldover_free,
     place_boundary,
+    star_start,
     target_centroid,
 )
 from archcad.structure.template import Template
@@ -93,6 +97,14 @@ class OTParams(PluginParams):
         description=(
             "Where the repair after snapping leaves a cell invalid or a vertex off the surface, place the "
             "boundary again from the target's bounding box and keep that if it is clean."
+        ),
+    )
+    star_start: bool = Field(
+        True,
+        description=(
+            "Where the repairs still leave a cell invalid, a vertex off the surface or a cell outside, map again "
+            "with the boundary along rays from the target's centre (a star-shaped target) and keep that if it is "
+            "clean (the transport is then not used)."
         ),
     )
     planar: bool = Field(False, description="Map in the xy plane onto an extruded outline (Fig. 1g).")
@@ -212,6 +224,15 @@ def transport_vertices(
             report["snap_repair"]["second_start"] = {"boundary": "bounding box", "kept": kept, **details}
             if kept:
                 snapped = second
+        if params.star_start and not _clean(first) and not report["snap_repair"].get("second_start", {}).get("kept"):
+            context.progress.log(
+                "ot: the repairs left a cell invalid, a vertex off the surface or a cell outside; "
+                "starting again with the boundary along rays from the target's centre"
+            )
+            star = star_start(template, target, b, 1.0, context)
+            report["snap_repair"]["star_start"] = star.report()
+            if star.vertices is not None:
+                snapped = star.vertices
         images = snapped
     return images, report
 

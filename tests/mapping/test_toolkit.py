@@ -6,7 +6,7 @@ import sys
 
 import archcad.mapping
 
-MODULES = ("alignment", "boundary", "cache", "foldover", "laplace", "placement", "topology")
+MODULES = ("alignment", "boundary", "cache", "foldover", "laplace", "placement", "star", "topology")
 
 
 def test_the_package_exports_exactly_the_modules_public_names():

@@ -240,7 +240,8 @@ def test_a_failed_repair_after_snapping_starts_again_from_the_bounding_box(block
 
     monkeypatch.setattr(ot, "_repair", repair)
     progress = _Recorder()
-    images, report = ot.transport_vertices(block, sphere, FAST, Context(progress=progress))
+    params = FAST.model_copy(update={"star_start": False})  # the third start has its own test
+    images, report = ot.transport_vertices(block, sphere, params, Context(progress=progress))
     assert any("vertices off the surface: 1" in m and "bounding box" in m for m in progress.messages)
     second = report["snap_repair"]["second_start"]
     assert len(calls) == 2 and second["boundary"] == "bounding box" and second["kept"] is second_is_clean
@@ -264,8 +265,102 @@ def test_a_clean_repair_after_snapping_needs_no_second_start(block, monkeypatch)
         return out, {**details, "off_surface": 1}
 
     monkeypatch.setattr(ot, "_repair", failing_repair)
-    _, report = ot.transport_vertices(block, A.Sphere(12.0), FAST.model_copy(update={"second_start": False}), Context())
+    params = FAST.model_copy(update={"second_start": False, "star_start": False})
+    _, report = ot.transport_vertices(block, A.Sphere(12.0), params, Context())
     assert report["snap_repair"]["off_surface"] == 1 and "second_start" not in report["snap_repair"]
+    assert "star_start" not in report["snap_repair"]
+
+
+def test_where_both_repairs_fail_ot_maps_along_rays_from_the_centre(block, monkeypatch):
+    import archcad_ot.mapping as ot
+
+    sphere = A.Sphere(12.0)
+    real_repair = ot._repair
+
+    def failing_repair(*args):
+        out, details = real_repair(*args)
+        return out, {**details, "off_surface": 1}
+
+    monkeypatch.setattr(ot, "_repair", failing_repair)
+    progress = _Recorder()
+    images, report = ot.transport_vertices(block, sphere, FAST, Context(progress=progress))
+    star = report["snap_repair"]["star_start"]
+    assert report["snap_repair"]["second_start"]["kept"] is False
+    assert star["kept"] is True and star["tried"] >= 1 and np.allclose(star["centre"], 0.0, atol=0.5)
+    assert any("rays from the target's centre" in m for m in progress.messages)
+    assert any("rays from the target's centre, start 1 of" in (d or "") for _, d in progress.updates)
+    q = mapping_quality(block, block.with_vertices(images), sphere)
+    assert q.inverted_cells == 0 and q.boundary_distance_max < 1e-9 * 24 and q.cell_centres_outside == 0
+
+
+@pytest.mark.parametrize("star_start", [True, False])
+def test_where_the_untangled_map_is_not_clean_harmonic_maps_along_rays_from_the_centre(block, monkeypatch, star_start):
+    import dataclasses
+
+    import archcad_harmonic.mapping as harmonic
+
+    sphere = A.Sphere(12.0)
+    real = harmonic.foldover_free
+    untangled = []
+
+    def unclean(*args, **kwargs):
+        result = dataclasses.replace(real(*args, **kwargs), off_surface=1)
+        untangled.append(result.vertices)
+        return result
+
+    monkeypatch.setattr(harmonic, "foldover_free", unclean)
+    progress = _Recorder()
+    params = HarmonicParams(star_start=star_start)
+    vertices, report = Harmonic()._map(block, sphere, params, Context(progress=progress))
+    if not star_start:
+        assert "star_start" not in report and np.array_equal(vertices, untangled[0])
+        return
+    assert report["star_start"]["kept"] is True and not np.array_equal(vertices, untangled[0])
+    assert any("vertices off the surface: 1" in m and "rays" in m for m in progress.messages)
+    q = mapping_quality(block, block.with_vertices(vertices), sphere)
+    assert q.inverted_cells == 0 and q.boundary_distance_max < 1e-9 * 24 and q.cell_centres_outside == 0
+
+
+def test_a_target_that_is_not_star_shaped_keeps_the_untangled_map_and_says_why(monkeypatch):
+    import dataclasses
+
+    import archcad_harmonic.mapping as harmonic
+
+    ring = Honeycomb().build(
+        HoneycombParams(number=22, ring={"inner_radius": 10, "outer_radius": 30, "height": 20}, edge=10), Context()
+    )
+    torus = NAMED["torus"]
+    real = harmonic.foldover_free
+    untangled = []
+
+    def unclean(*args, **kwargs):
+        result = dataclasses.replace(real(*args, **kwargs), off_surface=1)
+        untangled.append(result.vertices)
+        return result
+
+    monkeypatch.setattr(harmonic, "foldover_free", unclean)
+    vertices, report = Harmonic()._map(ring, torus, HarmonicParams(), Context())
+    assert report["star_start"]["kept"] is False and "not star-shaped" in report["star_start"]["reason"]
+    assert np.array_equal(vertices, untangled[0])
+
+
+def test_the_14_ball_with_its_shell_cells_maps_onto_the_box_and_sphere_union_along_rays():
+    # Every boundary vertex of this ball is the apex of a corner made of boundary vertices only: the
+    # closest points and the untangler's sliding leave some flat on the box's faces (both mappings'
+    # own starts fail here); along rays from the centre every vertex stays on the surface and passes
+    # over the box's edges.
+    from targets import MATRIX_BLOCKS
+
+    from archcad.mapping import star_chart
+
+    ball = Honeycomb().build(MATRIX_BLOCKS["#14 ball"], Context())
+    union = NAMED["union"]
+    result = star_chart(ball, union, boundary_vertices(ball))
+    assert result.clean
+    q = mapping_quality(ball, ball.with_vertices(result.vertices), union)
+    assert q.inverted_cells == 0 and q.min_fan_ratio > 0 and q.min_scaled_jacobian > 0
+    assert q.boundary_distance_max < 1e-6 * 40
+    assert q.cell_centres_outside == 0 and q.vertices_outside == 0
 
 
 def test_a_cell_folded_over_a_sharp_edge_is_repaired_on_the_surface():

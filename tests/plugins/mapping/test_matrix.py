@@ -39,24 +39,6 @@ FAST = {
     ("harmonic", "cone", "#14 ball, no shell cells"),
     ("harmonic", "union", "#14 ball, no shell cells"),
 }
-SHELL = (
-    "the #14 ball of radius 20 mm has 10 shell cells (every vertex on its boundary: the cubes at its poles and "
-    "the cells that stick out at its equator); {why}; the same ball without them (shell_cells: drop) meets every "
-    "assertion"
-)
-KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    **{
-        (mapping, "union", "#14 ball"): SHELL.format(
-            why="every boundary vertex of this ball is the apex of a corner whose four points are all on the "
-            "boundary, and no such corner may lie on one of the box's flat faces; the placement moves vertices off "
-            "a face onto the next, but with a cube facing each face every face gives its ring away and the "
-            "untangler keeps the cells valid only by leaving vertices near, not on, the surface: it needs a "
-            "global placement (a labelling of the boundary by the faces)"
-        )
-        for mapping in ("ot", "harmonic")
-    },
-}
-"""(mapping, target, template): why the case cannot be met (strict xfail; measured, see docs/mapping.md)."""
 
 
 def _cases():
@@ -65,8 +47,6 @@ def _cases():
             for template in RINGS if target == "torus" else BLOCKS:
                 key = (mapping, target, template)
                 marks = [] if key in FAST else [pytest.mark.slow]
-                if key in KNOWN_FAILURES:
-                    marks.append(pytest.mark.xfail(reason=KNOWN_FAILURES[key], strict=True))
                 yield pytest.param(*key, id=f"{mapping}-{target}-{template}", marks=marks)
 
 
