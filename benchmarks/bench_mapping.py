@@ -23,6 +23,14 @@ onto the twisted prism and, measured in the same run as baselines, the same with
 projection's derivative by finite differences everywhere and the sphere: wall and CPU
 seconds, L-BFGS iterations and quality against the 10 s target.
 
+``python benchmarks/bench_mapping.py star [seeds]``: the start along rays from the centre
+(``archcad.mapping.star_chart``) for the #14 ball with its shell cells onto the test matrix's
+box-and-sphere union, over seeds 0 .. seeds - 1 (default 20; the mappings use seed 0): per
+seed whether a start was clean, the starts tried, the minimum scaled Jacobian, the volume CV,
+the largest boundary distance (relative to the target's size) and seconds, then the
+distribution; against, in the same run, ``harmonic`` with ``star_start: false`` (its own
+start: box fit, placement, untangling) on the same case.
+
 ``python benchmarks/bench_mapping.py [samples ...]``: unit cube -> unit ball, 10 x 10 x 10 vertex grid (729 hexahedra).
 
 Prints, per sample count (grid cells in the source), the wall and CPU time of the
@@ -330,9 +338,57 @@ def matrix(names: list[str]) -> None:
                 )
 
 
+def star(seeds: int) -> None:
+    """The start along rays over seeds against harmonic's own start, the #14 ball onto the union."""
+    from archcad.mapping import star_chart
+
+    target = NAMED_TARGETS["union"]
+    lo, hi = target.bounds
+    size = float(np.max(hi - lo))
+    ball = Honeycomb().build(MATRIX_BLOCKS["#14 ball"], Context())
+    boundary = boundary_vertices(ball)
+    wall = time.perf_counter()
+    own = Harmonic().map(ball, target, HarmonicParams(star_start=False), Context())
+    wall = time.perf_counter() - wall
+    q = mapping_quality(ball, own.template, target)
+    print(
+        f"baseline, harmonic's own start: inverted {q.inverted_cells}, min SJ {q.min_scaled_jacobian:.3f}, "
+        f"CV {q.volume_cv:.3f}, boundary max {q.boundary_distance_max / size:.1e} ({q.boundary_off_surface} "
+        f"vertices off the surface), outside {q.cell_centres_outside}+{q.vertices_outside}, {wall:.1f} s"
+    )
+    print(f"{'seed':>4} {'clean':>5} {'tried':>5} {'min SJ':>7} {'CV':>6} {'bd max':>8} {'out':>5} {'s':>6}")
+    rows = []
+    for seed in range(seeds):
+        wall = time.perf_counter()
+        result = star_chart(ball, target, boundary, seed=seed)
+        wall = time.perf_counter() - wall
+        if result.vertices is None:
+            print(f"{seed:>4} {'no':>5} {result.tried:>5} {'':>7} {'':>6} {'':>8} {'':>5} {wall:>6.1f}")
+            continue
+        q = mapping_quality(ball, ball.with_vertices(result.vertices), target)
+        good = q.inverted_cells == 0 and q.boundary_distance_max < 1e-6 * size
+        good = good and q.cell_centres_outside == 0 and q.vertices_outside == 0
+        rows.append((good, q.min_scaled_jacobian, q.volume_cv, wall))
+        print(
+            f"{seed:>4} {'yes' if good else 'NO':>5} {result.tried:>5} {q.min_scaled_jacobian:>7.3f} "
+            f"{q.volume_cv:>6.3f} {q.boundary_distance_max / size:>8.1e} "
+            f"{q.cell_centres_outside + q.vertices_outside:>5} {wall:>6.1f}",
+            flush=True,
+        )
+    if rows:
+        sj, cv, seconds = (np.array([r[k] for r in rows]) for k in (1, 2, 3))
+        print(
+            f"clean {sum(r[0] for r in rows)} of {seeds}; min SJ {sj.min():.3f} .. {sj.max():.3f} "
+            f"(median {np.median(sj):.3f}); CV {cv.min():.3f} .. {cv.max():.3f} (median {np.median(cv):.3f}); "
+            f"seconds {seconds.min():.1f} .. {seconds.max():.1f} (median {np.median(seconds):.1f})"
+        )
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["foldover"]:
         foldover()
+    elif sys.argv[1:2] == ["star"]:
+        star(int(sys.argv[2]) if len(sys.argv) > 2 else 20)
     elif sys.argv[1:2] == ["matrix"]:
         matrix(sys.argv[2:])
     elif sys.argv[1:] == ["harmonic1000"]:
