@@ -16,8 +16,9 @@ continuously, from one face onto the next.
 
 ``c`` is the centre of about the target's largest inscribed ball (from the distance
 transform of its inside on a grid; from there most of the surface is seen at a steep
-angle), kept only if every sampled segment from it to an inner point stays inside. The template's boundary starts from
-its directions about its own centre, turned by a rotation: of ``candidates`` rotations
+angle), kept only if every sampled segment from it to an inner point stays inside. The
+template's boundary starts from its directions about its own centre, turned by a
+rotation: of ``candidates`` rotations
 (the identity, then seeded random ones) those leaving fewest boundary elements flat
 (nothing the optimisation could move) and then fewest inverted are tried in turn, at most
 ``tries``: the interior from the harmonic map of that boundary
@@ -41,6 +42,7 @@ from archcad.tolerances import DEGENERATE_CORNER
 
 if TYPE_CHECKING:
     from archcad.context import Context
+    from archcad.mapping.foldover import _Elements
     from archcad.target import TargetShape
 
 __all__ = ["StarChart", "star_centre", "star_chart", "star_start"]
@@ -177,7 +179,7 @@ class _ChartProblem:
 
     def __init__(
         self,
-        elements: Any,
+        elements: _Elements,
         chart: Callable[[np.ndarray], np.ndarray],
         boundary: np.ndarray,
         interior: np.ndarray,
@@ -302,7 +304,7 @@ def _star_chart(
     volume_weight: float,
     on_try: Callable[[int, int], None] | None,
 ) -> StarChart:
-    from archcad.mapping.foldover import PATIENCE, _boundary_volume, _dets, _elements, _Inside, _minimise
+    from archcad.mapping.foldover import PATIENCE, _boundary_volume, _det, _elements, _Inside, _jacobians, _minimise
     from archcad.mapping.laplace import harmonic_interior
 
     rng = np.random.default_rng(seed)
@@ -332,11 +334,11 @@ def _star_chart(
     placed = chart(starts.reshape(-1, 3)).reshape(candidates, -1, 3)
     flat = np.empty(candidates, dtype=np.int64)
     inverted = np.empty(candidates, dtype=np.int64)
+    corners, inverse = elements.corners[boundary_only], elements.inverse[boundary_only]
     x = np.zeros((n_v, 3))
-    x[interior] = centre
-    for k in range(candidates):
+    for k in range(candidates):  # one sparse product and one batch of 3 x 3 determinants per rotation
         x[boundary] = placed[k]
-        det = _dets(elements, x)[boundary_only]
+        det = _det(_jacobians(corners, inverse, elements.points @ x))
         flat[k] = np.count_nonzero(np.abs(det) <= DEGENERATE_CORNER)
         inverted[k] = np.count_nonzero(det < -DEGENERATE_CORNER)
     order = np.lexsort((np.arange(candidates), inverted, flat))[:tries]
