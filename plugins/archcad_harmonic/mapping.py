@@ -114,6 +114,7 @@ class Harmonic(Mapping):
             placed, restricted = placement.points, placement.restriction()
             if placement.applied:
                 report["placement"] = placement.report()
+        unclean = False
         with context.progress.task("harmonic map", total=None):
             rounds = params.repair_iterations if not params.untangle else 0
             vertices, solve = harmonic_interior(template, boundary, placed, repair_iterations=rounds)
@@ -129,11 +130,13 @@ class Harmonic(Mapping):
                     restricted=restricted,
                 )
                 vertices, report["untangle"] = result.vertices, result.report()
-        if params.untangle and params.star_start and (result.inverted or result.off_surface or result.outside):
+                unclean = bool(result.inverted or result.off_surface or result.outside)
+        if unclean and params.star_start:
+            untangled = report["untangle"]
             context.progress.log(
-                f"harmonic: the untangled map left inverted cells: {result.inverted}, vertices off the surface: "
-                f"{result.off_surface}, cells outside: {result.outside}; starting again with the boundary along "
-                "rays from the target's centre"
+                f"harmonic: the untangled map left inverted cells: {untangled['inverted_after']}, vertices off the "
+                f"surface: {untangled['off_surface']}, cells outside: {untangled['outside_after']}; starting again "
+                "with the boundary along rays from the target's centre"
             )
             star = star_start(template, target, boundary, params.volume_weight, context)
             report["star_start"] = star.report()
