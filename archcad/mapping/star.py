@@ -61,6 +61,10 @@ CANDIDATES = 256
 """Rotations of the template's directions ranked at the start."""
 TRIES = 6
 """Starts optimised at most, best ranked first."""
+MAX_BOUNDARY_VERTICES = 2000
+"""Larger templates get no start along rays: each evaluation places every boundary vertex by
+4 x ``BISECTION_STEPS`` inside tests (about 30 s for the 602 of a 10^3 block on the 60 mm union),
+and shell cells, which it is for, belong to coarse templates."""
 GAUGE = 1.0
 """Weight of (|w| - 1)^2, which fixes the length of a direction (the chart ignores it)."""
 
@@ -307,6 +311,12 @@ def _star_chart(
     from archcad.mapping.foldover import PATIENCE, _boundary_volume, _det, _elements, _Inside, _jacobians, _minimise
     from archcad.mapping.laplace import harmonic_interior
 
+    if boundary.size > MAX_BOUNDARY_VERTICES:
+        reason = (
+            f"the template has {boundary.size:,} boundary vertices, more than the {MAX_BOUNDARY_VERTICES:,} "
+            "this start takes (its cost grows with them)"
+        )
+        return StarChart(None, None, reason, 0, None, [], 0, None)
     rng = np.random.default_rng(seed)
     centre, reason = star_centre(target, rng)
     if centre is None:

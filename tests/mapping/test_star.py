@@ -107,6 +107,15 @@ def test_a_target_that_is_not_star_shaped_gets_no_start_and_says_why():
     assert json.loads(json.dumps(result.report()))["kept"] is False
 
 
+def test_a_template_too_large_gets_no_start_and_says_why(monkeypatch):
+    import archcad.mapping.star as star
+
+    monkeypatch.setattr(star, "MAX_BOUNDARY_VERTICES", 20)
+    block = cube_block(2, 2, 2)
+    result = star_chart(block, Box([0, 0, 0], [2, 1, 1]), boundary_vertices(block))
+    assert not result.clean and result.tried == 0 and "26 boundary vertices, more than the 20" in result.reason
+
+
 def test_rays_leave_the_box_on_its_surface():
     box = Box([0, 0, 0], [2, 1, 1])
     centre = np.array([1.0, 0.5, 0.5])
