@@ -54,7 +54,7 @@ CENTRE_SAMPLES = 4096
 SEGMENT_POINTS = 16
 """Points tested along each segment from the centre to a sample."""
 BISECTION_STEPS = 48
-"""Bisections of a ray's exit distance: the surface to 2^-48 of the target's diagonal."""
+"""Bisections of a ray's exit distance (from 0 to twice the target's diagonal): the surface to 2^-47 of the diagonal."""
 DIRECTION_STEP = 1e-6
 """Finite-difference step of the chart in a direction's components (directions have length about 1)."""
 CANDIDATES = 256
