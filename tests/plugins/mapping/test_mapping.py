@@ -293,13 +293,12 @@ def test_where_both_repairs_fail_ot_maps_along_rays_from_the_centre(block, monke
     assert q.inverted_cells == 0 and q.boundary_distance_max < 1e-9 * 24 and q.cell_centres_outside == 0
 
 
-@pytest.mark.parametrize("star_start", [True, False])
-def test_where_the_untangled_map_is_not_clean_harmonic_maps_along_rays_from_the_centre(block, monkeypatch, star_start):
+def _untangling_left_a_vertex_off(monkeypatch) -> list[np.ndarray]:
+    """Make harmonic's untangling report one vertex off the surface; returns the untangled vertices it gave."""
     import dataclasses
 
     import archcad_harmonic.mapping as harmonic
 
-    sphere = A.Sphere(12.0)
     real = harmonic.foldover_free
     untangled = []
 
@@ -309,6 +308,13 @@ def test_where_the_untangled_map_is_not_clean_harmonic_maps_along_rays_from_the_
         return result
 
     monkeypatch.setattr(harmonic, "foldover_free", unclean)
+    return untangled
+
+
+@pytest.mark.parametrize("star_start", [True, False])
+def test_where_the_untangled_map_is_not_clean_harmonic_maps_along_rays_from_the_centre(block, monkeypatch, star_start):
+    sphere = A.Sphere(12.0)
+    untangled = _untangling_left_a_vertex_off(monkeypatch)
     progress = _Recorder()
     params = HarmonicParams(star_start=star_start)
     vertices, report = Harmonic()._map(block, sphere, params, Context(progress=progress))
@@ -322,23 +328,11 @@ def test_where_the_untangled_map_is_not_clean_harmonic_maps_along_rays_from_the_
 
 
 def test_a_target_that_is_not_star_shaped_keeps_the_untangled_map_and_says_why(monkeypatch):
-    import dataclasses
-
-    import archcad_harmonic.mapping as harmonic
-
     ring = Honeycomb().build(
         HoneycombParams(number=22, ring={"inner_radius": 10, "outer_radius": 30, "height": 20}, edge=10), Context()
     )
     torus = NAMED["torus"]
-    real = harmonic.foldover_free
-    untangled = []
-
-    def unclean(*args, **kwargs):
-        result = dataclasses.replace(real(*args, **kwargs), off_surface=1)
-        untangled.append(result.vertices)
-        return result
-
-    monkeypatch.setattr(harmonic, "foldover_free", unclean)
+    untangled = _untangling_left_a_vertex_off(monkeypatch)
     vertices, report = Harmonic()._map(ring, torus, HarmonicParams(), Context())
     assert report["star_start"]["kept"] is False and "not star-shaped" in report["star_start"]["reason"]
     assert np.array_equal(vertices, untangled[0])
