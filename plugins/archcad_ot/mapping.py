@@ -210,7 +210,8 @@ def transport_vertices(
         with context.progress.task("boundary onto the surface, repair", total=None):
             snapped, report["snap_repair"] = _snap(template, images, b, images[b], target)
         first = report["snap_repair"]
-        if params.second_start and not _clean(first):
+        clean = _clean(first)
+        if params.second_start and not clean:
             # a second start: the boundary from the template stretched onto the target's box
             context.progress.log(
                 f"ot: the repair after snapping left inverted cells: {first['inverted_after_repair']}, "
@@ -220,11 +221,11 @@ def transport_vertices(
             fitted, _ = box_fit(template, target)
             with context.progress.task("boundary from the bounding box, repair", total=None):
                 second, details = _snap(template, images, b, fitted[b], target)
-            kept = _clean(details)
-            report["snap_repair"]["second_start"] = {"boundary": "bounding box", "kept": kept, **details}
-            if kept:
+            clean = _clean(details)
+            report["snap_repair"]["second_start"] = {"boundary": "bounding box", "kept": clean, **details}
+            if clean:
                 snapped = second
-        if params.star_start and not _clean(first) and not report["snap_repair"].get("second_start", {}).get("kept"):
+        if params.star_start and not clean:
             context.progress.log(
                 "ot: the repairs left a cell invalid, a vertex off the surface or a cell outside; "
                 "starting again with the boundary along rays from the target's centre"
